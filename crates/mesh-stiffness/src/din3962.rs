@@ -75,6 +75,36 @@ pub struct ProfileErrors {
     table: Vec<f64>,
 }
 
+/// Knots of the random (roughness-like) part of the profile error along ŝ ∈ [0, 1]: 16
+/// intervals, a correlation length of 1/16 of the roll path.
+pub const ROUGHNESS_KNOTS: usize = 17;
+
+/// The uniform Catmull–Rom cubic (C¹, through every knot) through `knots` at equally spaced
+/// x ∈ [0, 1], with the end tangents one-sided.
+fn catmull_rom(knots: &[f64], x: f64) -> f64 {
+    let n = knots.len();
+    if n < 2 {
+        return knots.first().copied().unwrap_or(0.0);
+    }
+    let u = x.clamp(0.0, 1.0) * (n - 1) as f64;
+    let i = (u as usize).min(n - 2);
+    let t = u - i as f64;
+    let p = |k: isize| knots[k.clamp(0, n as isize - 1) as usize];
+    let (p0, p1, p2, p3) = (
+        p(i as isize - 1),
+        p(i as isize),
+        p(i as isize + 1),
+        p(i as isize + 2),
+    );
+    let m1 = if i == 0 { p2 - p1 } else { 0.5 * (p2 - p0) };
+    let m2 = if i + 2 >= n { p2 - p1 } else { 0.5 * (p3 - p1) };
+    let (t2, t3) = (t * t, t * t * t);
+    (2.0 * t3 - 3.0 * t2 + 1.0) * p1
+        + (t3 - 2.0 * t2 + t) * m1
+        + (-2.0 * t3 + 3.0 * t2) * p2
+        + (t3 - t2) * m2
+}
+
 /// A multiplicative scatter factor with mean 1 and standard deviation [`SCATTER`] (uniform on
 /// 1 ± √3 · SCATTER, which stays positive).
 fn scatter(rng: &mut ChaCha8Rng) -> f64 {
@@ -100,17 +130,25 @@ impl ProfileErrors {
                 form_m: tol.f_f_alpha_m * scatter(rng),
                 phase_rad: rng.random_range(0.0..std::f64::consts::TAU),
             };
+            // The random part U(0, c) (SPEC.md §3) is drawn at ROUGHNESS_KNOTS equally spaced ŝ
+            // and joined by a C¹ cubic, so that it has a fixed correlation length: drawn per
+            // tabulation point it would be white noise whose spectrum grows with `points`
+            // (a numerical knob) and reaches far above any gearmesh harmonic of interest.
+            let knots: Vec<f64> = (0..ROUGHNESS_KNOTS)
+                .map(|_| {
+                    if tol.c_m > 0.0 {
+                        rng.random_range(0.0..tol.c_m)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
             for i in 0..points {
                 let s = i as f64 / (points - 1) as f64;
-                let noise = if tol.c_m > 0.0 {
-                    rng.random_range(0.0..tol.c_m)
-                } else {
-                    0.0
-                };
                 table.push(
                     p.slope_m * s
                         + 0.5 * p.form_m * (std::f64::consts::TAU * waves * s + p.phase_rad).sin()
-                        + noise,
+                        + catmull_rom(&knots, s),
                 );
             }
             params.push(p);
@@ -184,6 +222,38 @@ impl ProfileErrors {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn catmull_rom_passes_through_its_knots_and_is_smooth() {
+        let k = [0.1, 0.5, 0.2, 0.9, 0.4];
+        for (i, &v) in k.iter().enumerate() {
+            assert!((catmull_rom(&k, i as f64 / 4.0) - v).abs() < 1e-15);
+        }
+        // C¹: one-sided difference quotients agree at an inner knot.
+        let h = 1e-7;
+        let x = 0.5;
+        let left = (catmull_rom(&k, x) - catmull_rom(&k, x - h)) / h;
+        let right = (catmull_rom(&k, x + h) - catmull_rom(&k, x)) / h;
+        assert!(
+            (left - right).abs() < 1e-4 * left.abs().max(1.0),
+            "{left} {right}"
+        );
+    }
+
+    #[test]
+    fn the_errors_do_not_depend_on_the_tabulation() {
+        // Same seed, 256 vs 1024 points: the same smooth errors up to the linear-interpolation
+        // error (≈ h²/8 · max|e″| ≈ 3 nm for the waviness of grade 7).
+        let a = ProfileErrors::generate(7, 18, 256, &mut ChaCha8Rng::seed_from_u64(3)).unwrap();
+        let b = ProfileErrors::generate(7, 18, 1024, &mut ChaCha8Rng::seed_from_u64(3)).unwrap();
+        for t in 0..18 {
+            for i in 0..=200 {
+                let s = i as f64 / 200.0;
+                assert!((a.at(t, s) - b.at(t, s)).abs() < 0.01e-6, "tooth {t} ŝ {s}");
+            }
+        }
+    }
 
     #[test]
     fn bad_grade_is_a_typed_error() {

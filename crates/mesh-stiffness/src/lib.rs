@@ -81,6 +81,79 @@ pub struct SliceContact {
     pub error_m: f64,
 }
 
+/// Stiffness-weighted sums over the slices in contact at one mesh position: all a dynamic model
+/// needs while every slice is closed (the mesh force is then linear in the deflections,
+/// F₀ = k d₀ + kz d₁ − ke, F₁ = kz d₀ + kzz d₁ − kze), plus the bounds that tell whether every
+/// slice is closed: slice j is closed when d₀ + z_j d₁ − e_j > 0, which holds for all j when
+/// d₀ − e_max + min(z_min d₁, z_max d₁) > 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshMoments {
+    /// Σ k_j, N/m (the GMS).
+    pub k: f64,
+    /// Σ k_j z_j, N.
+    pub kz: f64,
+    /// Σ k_j z_j², N·m.
+    pub kzz: f64,
+    /// Σ k_j e_j, N.
+    pub ke: f64,
+    /// Σ k_j z_j e_j, N·m.
+    pub kze: f64,
+    /// Smallest z_j in contact, m (+∞ with no contact).
+    pub z_min: f64,
+    /// Largest z_j in contact, m (−∞ with no contact).
+    pub z_max: f64,
+    /// Largest e_j in contact, m.
+    pub e_max: f64,
+}
+
+impl Default for MeshMoments {
+    fn default() -> Self {
+        Self {
+            k: 0.0,
+            kz: 0.0,
+            kzz: 0.0,
+            ke: 0.0,
+            kze: 0.0,
+            z_min: f64::INFINITY,
+            z_max: f64::NEG_INFINITY,
+            e_max: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl MeshMoments {
+    /// Adds one slice contact.
+    #[inline]
+    pub fn add(&mut self, k: f64, z: f64, e: f64) {
+        let kz = k * z;
+        self.k += k;
+        self.kz += kz;
+        self.kzz += kz * z;
+        self.ke += k * e;
+        self.kze += kz * e;
+        self.e_max = self.e_max.max(e);
+    }
+
+    /// The moments of a list of contacts.
+    pub fn from_contacts(contacts: &[SliceContact]) -> Self {
+        let mut m = Self::default();
+        for c in contacts {
+            m.add(c.stiffness_n_per_m, c.z_m, c.error_m);
+            m.z_min = m.z_min.min(c.z_m);
+            m.z_max = m.z_max.max(c.z_m);
+        }
+        m
+    }
+
+    /// True when every slice is certainly closed at deflections (d₀, d₁) (see the type's
+    /// documentation; always true with nothing in contact).
+    #[inline]
+    pub fn all_closed(&self, d0: f64, d1: f64) -> bool {
+        !(self.z_min <= self.z_max)
+            || d0 - self.e_max + (self.z_min * d1).min(self.z_max * d1) > 0.0
+    }
+}
+
 /// The seam between the mesh model and the dynamics: what is in contact at mesh position `s`.
 ///
 /// Implementations tabulate whatever is expensive once; `contacts` is called on the solver's
@@ -102,6 +175,14 @@ pub trait MeshModel: Send + Sync {
     /// Number of mesh cycles after which the model repeats exactly (for example `z_gear` for a
     /// single faulty gear tooth and no profile errors, or lcm(z_pinion, z_gear) with errors).
     fn period_cycles(&self) -> f64;
+
+    /// The moments of the contacts at `s` in one pass, when the model has such a fast path
+    /// (`None`: the caller sums [`MeshModel::contacts`] itself). Must equal
+    /// `MeshMoments::from_contacts` of `contacts(s)` up to rounding.
+    fn moments(&self, s: f64) -> Option<MeshMoments> {
+        let _ = s;
+        None
+    }
 
     /// Mesh positions in `[s0, s1)` where the stiffness jumps strongly (a fault entering or
     /// leaving contact), so that an adaptive solver can stop on them. Default: none.

@@ -29,7 +29,7 @@ use crate::iso6336::{self, IsoEstimate, IsoInput};
 use crate::params::{ErrorCoupling, SliceModelKind, StiffnessParams};
 use crate::pem::{LineOfAction, Material, PemPairStiffness, ToothSection, rack_root_half_angle};
 use crate::slice::{IsoConstantStiffness, SliceStiffness};
-use crate::{MeshModel, SliceContact};
+use crate::{MeshModel, MeshMoments, SliceContact};
 
 /// The ISO 6336-1 method B estimate of a pair (C_M = 0.8, C_R = 1).
 pub fn iso_estimate(pair: &GearPair) -> Result<IsoEstimate> {
@@ -575,12 +575,15 @@ impl TabulatedMesh {
                 (0, 0)
             };
         }
-        // 0 ≤ a − j step ≤ ε_α  ⇔  (a − ε_α)/step ≤ j ≤ a/step
-        let hi = a * self.inv_lag_step;
+        // Slice j (centre u = a − j step) touches the path while −step/2 < u < ε_α + step/2
+        // (see `entry_fraction`): (a − ε_α)/step − ½ ≤ j ≤ a/step + ½.
+        let hi = a * self.inv_lag_step + 0.5;
         if hi < 0.0 {
             return (0, 0);
         }
-        let lo = ((a - self.eps_alpha) * self.inv_lag_step).ceil().max(0.0) as usize;
+        let lo = ((a - self.eps_alpha) * self.inv_lag_step - 0.5)
+            .ceil()
+            .max(0.0) as usize;
         let hi = (hi.floor() as usize + 1).min(ns);
         (lo.min(hi), hi)
     }
@@ -591,8 +594,9 @@ impl TabulatedMesh {
         if !s.is_finite() {
             return;
         }
-        let n_hi = (s - self.lag0).floor() as i64;
-        let n_lo = (s - self.lag0 - self.eps_alpha - self.eps_beta).floor() as i64;
+        let half = 0.5 * self.lag_step;
+        let n_hi = (s - self.lag0 + half).floor() as i64;
+        let n_lo = (s - self.lag0 - self.eps_alpha - self.eps_beta - half).floor() as i64;
         let (zp, zg) = (self.teeth.0 as usize, self.teeth.1 as usize);
         // Tooth indices n mod z, stepped along n without a division per pair.
         let mut tp = n_lo.rem_euclid(zp as i64) as usize;
@@ -683,6 +687,11 @@ impl TabulatedMesh {
             ((over + m - 1) / m) as usize
         }
         .max(p.j0);
+        // Only slices wholly on the path (fraction 1): step/2 ≤ u0 − j step ≤ ε_α − step/2.
+        let full_lo = ((p.u0 - self.eps_alpha) * self.inv_lag_step + 0.5).ceil();
+        let full_hi = (p.u0 * self.inv_lag_step - 0.5).floor() + 1.0;
+        let ja = ja.max(full_lo.max(0.0) as usize);
+        let jb = jb.min(full_hi.max(0.0) as usize);
         if ja >= jb { (p.j1, p.j1) } else { (ja, jb) }
     }
 
@@ -703,6 +712,26 @@ impl TabulatedMesh {
         (p.u0 - j as f64 * self.lag_step).clamp(0.0, self.eps_alpha)
     }
 
+    /// Weight of slice j of pair `p` on the path of contact. A slice spans one lag step of
+    /// roll positions across its width (centre u = u0 − j step), so the contact line sweeps
+    /// onto it over one lag step: the share x of the slice on the path goes 0 → 1 as the centre
+    /// goes from −step/2 to +step/2, and back to 0 from ε_α − step/2 to ε_α + step/2. The
+    /// weight is the C¹ smoothstep 3x² − 2x³ of that share (same area as x, so the mean
+    /// stiffness is unchanged). The stiffness then has neither the slice-entry steps of a plain
+    /// slicing (~Δb·k per slice, at 60 slices a 1.4 % staircase) nor slope jumps, and converges
+    /// to the continuous contact line as the slices get finer. Spur meshes (no lag) keep their
+    /// real whole-face steps.
+    #[inline]
+    fn entry_fraction(&self, p: &PairSpan<'_>, j: usize) -> f64 {
+        if self.lag_step <= 0.0 {
+            return 1.0;
+        }
+        let u = p.u0 - j as f64 * self.lag_step;
+        let a = (u * self.inv_lag_step + 0.5).min((self.eps_alpha - u) * self.inv_lag_step + 0.5);
+        let a = a.clamp(0.0, 1.0);
+        a * a * (3.0 - 2.0 * a)
+    }
+
     #[inline]
     fn k_at(&self, i: usize, fr: f64) -> f64 {
         let [a, b] = self.k_lin[i];
@@ -720,7 +749,12 @@ impl TabulatedMesh {
                     continue;
                 }
                 let (i, fr) = self.locate(p, j);
-                f(p.n, j, self.k_at(i, fr), p.error(i, fr));
+                f(
+                    p.n,
+                    j,
+                    self.k_at(i, fr) * self.entry_fraction(p, j),
+                    p.error(i, fr),
+                );
             }
         });
     }
@@ -805,6 +839,10 @@ impl MeshModel for TabulatedMesh {
         self.stiffness_sum(s)
     }
 
+    fn moments(&self, s: f64) -> Option<MeshMoments> {
+        Some(self.moments_at(s))
+    }
+
     fn period_cycles(&self) -> f64 {
         self.period_cycles_impl()
     }
@@ -824,7 +862,7 @@ impl TabulatedMesh {
                 let slow = |j: usize| {
                     let (i, fr) = self.locate(p, j);
                     SliceContact {
-                        stiffness_n_per_m: self.k_at(i, fr),
+                        stiffness_n_per_m: self.k_at(i, fr) * self.entry_fraction(p, j),
                         z_m: self.z_m[j],
                         error_m: p.error(i, fr),
                     }
@@ -864,7 +902,7 @@ impl TabulatedMesh {
                     if fl.present(j, self.u_of(p, j)) {
                         let (i, fr) = self.locate(p, j);
                         out.push(SliceContact {
-                            stiffness_n_per_m: self.k_at(i, fr),
+                            stiffness_n_per_m: self.k_at(i, fr) * self.entry_fraction(p, j),
                             z_m: self.z_m[j],
                             error_m: p.error(i, fr),
                         });
@@ -872,6 +910,63 @@ impl TabulatedMesh {
                 }
             }
         });
+    }
+
+    /// The [`MeshMoments`] at `s` in one pass over the slices in contact (the hot path of the
+    /// dynamics: nothing is materialised), with the [`ErrorCoupling`] applied.
+    pub fn moments_at(&self, s: f64) -> MeshMoments {
+        let mut a = MeshMoments::default();
+        self.for_each_pair(s, |p| {
+            a.z_min = a.z_min.min(self.z_m[p.j0]);
+            a.z_max = a.z_max.max(self.z_m[p.j1 - 1]);
+            match p.fault {
+                None => {
+                    let (ja, jb) = self.fast_range(p);
+                    for j in (p.j0..ja).chain(jb.max(ja)..p.j1) {
+                        let (i, fr) = self.locate(p, j);
+                        let k = self.k_at(i, fr) * self.entry_fraction(p, j);
+                        a.add(k, self.z_m[j], p.error(i, fr));
+                    }
+                    if let Some((_, hi)) = self.fast_indices(p, ja, jb) {
+                        let m = self.m_step;
+                        let fr = p.fr0;
+                        let zs = &self.z_m[ja..jb];
+                        if p.ep.is_empty() {
+                            for (t, &z) in zs.iter().enumerate() {
+                                let [x, y] = self.k_lin[hi - t * m];
+                                a.add(x + fr * y, z, 0.0);
+                            }
+                        } else {
+                            for (t, &z) in zs.iter().enumerate() {
+                                let i = hi - t * m;
+                                let [x, y] = self.k_lin[i];
+                                let [e1, d1] = p.ep[i];
+                                let [e2, d2] = p.eg[i];
+                                a.add(x + fr * y, z, e1 + e2 + fr * (d1 + d2));
+                            }
+                        }
+                    }
+                }
+                Some(fl) => {
+                    for j in p.j0..p.j1 {
+                        if fl.present(j, self.u_of(p, j)) {
+                            let (i, fr) = self.locate(p, j);
+                            let k = self.k_at(i, fr) * self.entry_fraction(p, j);
+                            a.add(k, self.z_m[j], p.error(i, fr));
+                        }
+                    }
+                }
+            }
+        });
+        if !self.has_errors {
+            a.e_max = 0.0;
+        } else if self.error_coupling == ErrorCoupling::Equivalent {
+            let e = if a.k > 0.0 { a.ke / a.k } else { 0.0 };
+            a.ke = a.k * e;
+            a.kze = a.kz * e;
+            a.e_max = e;
+        }
+        a
     }
 
     fn stiffness_sum(&self, s: f64) -> f64 {
@@ -885,7 +980,7 @@ impl TabulatedMesh {
                 let (ja, jb) = self.fast_range(p);
                 for j in (p.j0..ja).chain(jb.max(ja)..p.j1) {
                     let (i, fr) = self.locate(p, j);
-                    k += self.k_at(i, fr);
+                    k += self.k_at(i, fr) * self.entry_fraction(p, j);
                 }
                 if let Some((lo, hi)) = self.fast_indices(p, ja, jb) {
                     let (sa, sb) = self.k_lin[lo..=hi]
@@ -900,7 +995,7 @@ impl TabulatedMesh {
                 for j in p.j0..p.j1 {
                     if fl.present(j, self.u_of(p, j)) {
                         let (i, fr) = self.locate(p, j);
-                        k += self.k_at(i, fr);
+                        k += self.k_at(i, fr) * self.entry_fraction(p, j);
                     }
                 }
             }

@@ -313,7 +313,10 @@ fn load_centre_moves_away_from_a_chipped_end_face() {
 #[test]
 fn helical_mesh_equals_the_brute_force_slice_sum() {
     // Reference: SPEC.md §3 K(s) = Σ_pairs Σ_slices Δb k_pw(l_A + (s − n − λ_j) p_bt), evaluated
-    // here directly from the per-width model (no table), λ_j = (z_j + b/2) tan β_b / p_bt.
+    // here directly from the per-width model (no table), λ_j = (z_j + b/2) tan β_b / p_bt, with
+    // each slice weighted by the smoothstep 3x² − 2x³ of the share x of its lag band
+    // [u − δ/2, u + δ/2] (δ = Δb tan β_b / p_bt) that lies on the path [0, ε_α] (the contact
+    // line sweeps over a slice gradually).
     let pair = config_pair("paper-helical.toml");
     let params = ideal();
     let m = TabulatedMesh::healthy(&pair, &params).unwrap();
@@ -332,8 +335,13 @@ fn helical_mesh_equals_the_brute_force_slice_sum() {
             for j in 0..n_s {
                 let z = -b / 2.0 + (j as f64 + 0.5) * db;
                 let u = s - 3.0 - n as f64 - (z + b / 2.0) * tan_bb / p_bt;
-                if (0.0..=eps).contains(&u) {
-                    k += db * pem.stiffness_per_width((l_a + u * p_bt).min(l_e)).unwrap();
+                let delta = db * tan_bb / p_bt;
+                let share =
+                    ((u + delta / 2.0).min(eps) - (u - delta / 2.0).max(0.0)).max(0.0) / delta;
+                if share > 0.0 {
+                    let uc = u.clamp(0.0, eps);
+                    let w = share * share * (3.0 - 2.0 * share);
+                    k += w * db * pem.stiffness_per_width((l_a + uc * p_bt).min(l_e)).unwrap();
                 }
             }
         }
@@ -377,4 +385,40 @@ fn discontinuities_and_periods_follow_the_faulty_tooth() {
     for (got, want) in d.iter().zip(expected) {
         assert!((got - want).abs() < 1e-9, "{d:?}");
     }
+}
+
+#[test]
+fn helical_gms_has_no_slice_staircase_but_spur_keeps_its_real_steps() {
+    // With plain slicing every slice entry is a step of one slice's stiffness (≈ k̄ / (ε_γ N_s),
+    // 0.6 % of the mean at 60 slices); with the gradual entry the GMS is continuous: between
+    // samples 1e-5 cycles apart it moves by at most the smooth-variation bound below. A spur
+    // pair enters with its whole face at once, a real step of ~ k̄ / ε_α.
+    let pair = config_pair("paper-helical.toml");
+    let m = TabulatedMesh::healthy(&pair, &ideal()).unwrap();
+    let mean = m.mean_stiffness();
+    let slice_step = mean / (m.total_contact_ratio() * m.n_slices() as f64);
+    let mut worst = 0.0_f64;
+    let mut prev = m.stiffness(0.0);
+    for i in 1..=200_000 {
+        let k = m.stiffness(i as f64 * 1e-5);
+        worst = worst.max((k - prev).abs());
+        prev = k;
+    }
+    println!("largest change between samples {worst:.3e} N/m, one slice {slice_step:.3e} N/m");
+    assert!(
+        worst < 0.01 * slice_step,
+        "{worst} vs slice step {slice_step}"
+    );
+
+    let mut spur_params = GearPairParams::paper_rig();
+    spur_params.helix_angle_deg = 0.0;
+    let spur = TabulatedMesh::healthy(&spur_params.check().unwrap(), &ideal()).unwrap();
+    let mut big = 0.0_f64;
+    let mut prev = spur.stiffness(0.0);
+    for i in 1..=200_000 {
+        let k = spur.stiffness(i as f64 * 1e-5);
+        big = big.max((k - prev).abs());
+        prev = k;
+    }
+    assert!(big > 0.2 * spur.mean_stiffness(), "spur step {big}");
 }

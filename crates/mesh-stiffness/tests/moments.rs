@@ -1,0 +1,82 @@
+//! The one-pass moments (`MeshModel::moments`, the dynamics' hot path) against the sums of the
+//! materialised contacts, for every coupling and health state, helical and spur.
+
+use gear_geom::{FaultCatalogue, GearPairParams};
+use mesh_stiffness::{ErrorCoupling, MeshModel, MeshMoments, StiffnessParams, TabulatedMesh};
+
+fn close(a: f64, b: f64, scale: f64) -> bool {
+    (a - b).abs() <= 1e-12 * scale
+}
+
+fn check(mesh: &TabulatedMesh, what: &str) {
+    let mut buf = Vec::new();
+    for i in 0..2000 {
+        let s = -3.3 + i as f64 * 0.0173;
+        mesh.contacts(s, &mut buf);
+        // Reference: the plain sums over the contacts `contacts` returns.
+        let r = MeshMoments::from_contacts(&buf);
+        let m = mesh.moments(s).unwrap();
+        let kmax = r.k.abs().max(1.0);
+        let b = 0.05;
+        let e = 1e-5;
+        assert!(close(m.k, r.k, kmax), "{what} s {s}: k {} vs {}", m.k, r.k);
+        assert!(close(m.kz, r.kz, kmax * b), "{what} s {s}: kz");
+        assert!(close(m.kzz, r.kzz, kmax * b * b), "{what} s {s}: kzz");
+        assert!(
+            close(m.ke, r.ke, kmax * e),
+            "{what} s {s}: ke {} vs {}",
+            m.ke,
+            r.ke
+        );
+        assert!(close(m.kze, r.kze, kmax * e * b), "{what} s {s}: kze");
+        if !buf.is_empty() {
+            // The z range may be wider (it bounds whole pairs), never narrower.
+            assert!(
+                m.z_min <= r.z_min + 1e-15 && m.z_max >= r.z_max - 1e-15,
+                "{what} s {s}"
+            );
+            assert!(
+                (m.e_max - r.e_max).abs() <= 1e-15 + 1e-9 * r.e_max.abs(),
+                "{what} s {s}: e_max {} vs {}",
+                m.e_max,
+                r.e_max
+            );
+        }
+        // The closed-contact bound: where it says closed, every slice is closed.
+        for (d0, d1) in [(1e-6, 0.0), (1e-6, 1e-5), (2e-6, -3e-5), (3e-7, 1e-6)] {
+            if m.all_closed(d0, d1) {
+                assert!(
+                    buf.iter().all(|c| d0 + c.z_m * d1 - c.error_m > 0.0),
+                    "{what} s {s}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn moments_equal_the_sums_of_the_contacts() {
+    let cat = FaultCatalogue::embedded().unwrap();
+    let helical = GearPairParams::paper_rig().check().unwrap();
+    let mut spur_params = GearPairParams::paper_rig();
+    spur_params.helix_angle_deg = 0.0;
+    let spur = spur_params.check().unwrap();
+    for (pair, name) in [(&helical, "helical"), (&spur, "spur")] {
+        for coupling in [ErrorCoupling::Equivalent, ErrorCoupling::PerSlice] {
+            for errors in [true, false] {
+                let params = StiffnessParams {
+                    error_coupling: coupling,
+                    profile_errors: errors,
+                    ..StiffnessParams::default()
+                };
+                for state in ["healthy", "CT2", "BT3", "MT"] {
+                    let mesh = TabulatedMesh::new(pair, &params, cat.get(state).unwrap()).unwrap();
+                    check(
+                        &mesh,
+                        &format!("{name} {coupling:?} errors {errors} {state}"),
+                    );
+                }
+            }
+        }
+    }
+}
