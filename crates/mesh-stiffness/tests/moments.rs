@@ -1,6 +1,8 @@
 //! The one-pass moments (`MeshModel::moments`, the dynamics' hot path) against the sums of the
 //! materialised contacts, for every coupling and health state, helical and spur.
 
+#![allow(clippy::unwrap_used)]
+
 use gear_geom::{FaultCatalogue, GearPairParams};
 use mesh_stiffness::{ErrorCoupling, MeshModel, MeshMoments, StiffnessParams, TabulatedMesh};
 
