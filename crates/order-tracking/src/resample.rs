@@ -11,7 +11,8 @@
 //!
 //! Resampling: the signal is low-pass filtered when the angular sampling at the *lowest* speed
 //! cannot carry its band (Kaiser-window FIR, zero phase), then evaluated at the times of uniform
-//! angle steps (inverse of the PCHIP angle by safeguarded Newton iteration) with cubic-spline
+//! angle steps (inverse of the PCHIP angle by Newton iteration from a quintic Hermite
+//! interpolant of the inverse, safeguarded where that does not converge) with cubic-spline
 //! interpolation (B-spline prefilter, exact at the samples). Only whole revolutions
 //! from the first pulse on are kept.
 
@@ -135,17 +136,18 @@ impl ShaftAngle {
     /// Time at which the shaft reaches each angle of the increasing sequence `revs`, passed to
     /// `f(index, time)` in order. Angles outside `[0, total_revs]` are clamped.
     ///
-    /// Each interval's cubic is inverted by safeguarded Newton iteration (bracketed, bisection
-    /// fallback) in coordinates local to the interval, so rounding cannot stall it; consecutive
-    /// angles start from a second-order extrapolation of the previous solution, so one or two
-    /// steps suffice.
+    /// Each interval's cubic `v(s)` is inverted by Newton iteration in coordinates local to
+    /// the interval, so rounding cannot stall it, started from the quintic Hermite interpolant
+    /// of the *inverse* function on the interval (its end values, end slopes `1/v'` and end
+    /// curvatures `−v''/v'³` are known exactly), which does not depend on the previous angle;
+    /// for a smooth speed one step suffices. An angle is accepted once a Newton step of at most
+    /// 1e-9 has been applied (by quadratic convergence its error is then ~1e-18) with a
+    /// positive derivative and the solution inside the interval; otherwise (flat or near-flat
+    /// ends) it is solved by safeguarded Newton iteration (bracketed, bisection fallback).
     pub fn times_at(&self, revs: impl Iterator<Item = f64>, mut f: impl FnMut(usize, f64)) {
         let n = self.t.len();
         let mut k = usize::MAX;
-        let (mut t0, mut h, mut y0, mut dy) = (0.0, 1.0, 0.0, 1.0);
-        let (mut c1, mut c2, mut c3) = (1.0, 0.0, 0.0);
-        // previous solution in this interval: s, v(s) − y0, v'(s), v''(s)
-        let (mut sp, mut vp, mut d1, mut d2) = (0.0, 0.0, 1.0, 0.0);
+        let mut cub = LocalCubic::default();
         for (i, r) in revs.enumerate() {
             let mut kk = if k == usize::MAX { 0 } else { k };
             while kk + 2 < n && self.rev[kk + 1] < r {
@@ -153,59 +155,238 @@ impl ShaftAngle {
             }
             if kk != k {
                 k = kk;
-                let (a, b, ya, yb, m0, m1) = self.interval(k);
-                (t0, h, y0, dy) = (a, b, ya, yb - ya);
-                // power form of the Hermite cubic on s ∈ [0, 1]: v(s) = c1 s + c2 s² + c3 s³
-                c1 = m0;
-                c2 = 3.0 * dy - 2.0 * m0 - m1;
-                c3 = m0 + m1 - 2.0 * dy;
-                (sp, vp, d1, d2) = (0.0, 0.0, c1, 2.0 * c2);
+                cub = LocalCubic::new(self.interval(k));
             }
-            let rl = (r - y0).clamp(0.0, dy);
-            if rl <= 0.0 || rl >= dy {
-                let s = if rl <= 0.0 { 0.0 } else { 1.0 };
-                (sp, vp, d1, d2) = (s, rl, c1, 2.0 * c2);
-                f(i, t0 + h * s);
+            let rl = (r - cub.y0).clamp(0.0, cub.dy);
+            f(i, cub.t0 + cub.h * cub.solve(rl));
+        }
+    }
+
+    /// `out[j] = scale · t(j · step)`: [`ShaftAngle::times_at`] for the uniform angles
+    /// `0, step, 2 step, …` (the same interval for each angle, the same solution), one interval
+    /// at a time so the loop over its angles carries no search.
+    pub fn times_uniform(&self, step: f64, scale: f64, out: &mut [f64]) {
+        let n = self.t.len();
+        let total = out.len();
+        let mut j0 = 0usize;
+        for k in 0..n - 1 {
+            if j0 >= total {
+                break;
+            }
+            // angles of interval k: r ≤ rev[k + 1] (the last interval takes the rest), exactly
+            // as `times_at` assigns them
+            let j1 = if k + 2 >= n {
+                total
+            } else {
+                let y1 = self.rev[k + 1];
+                let est = (y1 / step).floor();
+                let mut j = if est.is_finite() && est >= 0.0 {
+                    (est as usize).saturating_add(1).clamp(j0, total)
+                } else {
+                    j0
+                };
+                while j > j0 && (j - 1) as f64 * step > y1 {
+                    j -= 1;
+                }
+                while j < total && j as f64 * step <= y1 {
+                    j += 1;
+                }
+                j
+            };
+            if j1 == j0 {
                 continue;
             }
-            let delta = rl - vp;
-            let mut s = if d1 > 1e-3 * dy {
-                let inv = 1.0 / d1;
-                sp + delta * inv - 0.5 * d2 * delta * delta * inv * inv * inv
-            } else {
-                rl / dy
-            };
-            let (mut a, mut b) = (sp, 1.0);
-            if !(s >= a && s <= b) {
-                s = 0.5 * (a + b);
+            let c = LocalCubic::new(self.interval(k));
+            if c.fast && self.uniform_fast(&c, j0, step, scale, &mut out[j0..j1]) {
+                j0 = j1;
+                continue;
             }
-            for _ in 0..100 {
-                let v = ((c3 * s + c2) * s + c1) * s;
-                let dv = (3.0 * c3 * s + 2.0 * c2) * s + c1;
-                let e = v - rl;
-                if e > 0.0 {
-                    b = s;
-                } else {
-                    a = s;
-                }
-                let mut next = if dv > 0.0 { s - e / dv } else { f64::NAN };
-                let newton = next >= a && next <= b;
-                if !newton {
-                    next = 0.5 * (a + b);
-                }
-                d1 = dv;
-                d2 = 6.0 * c3 * s + 2.0 * c2;
-                let step = (next - s).abs();
-                s = next;
+            for (j, o) in (j0..j1).zip(&mut out[j0..j1]) {
+                let rl = (j as f64 * step - c.y0).clamp(0.0, c.dy);
+                *o = (c.t0 + c.h * c.solve(rl)) * scale;
+            }
+            j0 = j1;
+        }
+    }
+
+    /// The angles `(j0 + i) · step` of one interval by one Newton step each from the inverse's
+    /// interpolant, without branches, so that consecutive angles overlap in the pipeline;
+    /// `false` (and `out` to be recomputed) when any angle did not meet the acceptance test of
+    /// [`ShaftAngle::times_at`].
+    fn uniform_fast(
+        &self,
+        c: &LocalCubic,
+        j0: usize,
+        step: f64,
+        scale: f64,
+        out: &mut [f64],
+    ) -> bool {
+        let mut bad = false;
+        // an f64 counter: exact for integers, the same value as `j as f64`
+        let mut jf = j0 as f64;
+        for o in out.iter_mut() {
+            let d = jf * step - c.y0;
+            jf += 1.0;
+            // (r − y0).clamp(0, dy)
+            let rl = if d > 0.0 {
+                if d < c.dy { d } else { c.dy }
+            } else {
+                0.0
+            };
+            // one Newton step from the inverse's quintic interpolant (enough for a smooth speed)
+            let g = c.guess(rl);
+            let (v, dv) = c.eval(g);
+            let st = (v - rl) / dv;
+            let x = g - st;
+            // the end of the interval exactly, as `LocalCubic::solve` gives it
+            let end = rl >= c.dy;
+            let ok = st.abs() <= 1e-9 && dv > 0.0 && (0.0..=1.0).contains(&x);
+            bad |= !(ok || end);
+            let x = if end { 1.0 } else { x };
+            *o = (c.t0 + c.h * x) * scale;
+        }
+        !bad
+    }
+}
+
+/// One interval's Hermite cubic in local coordinates, `v(s) = c1 s + c2 s² + c3 s³` for
+/// `s ∈ [0, 1]` (`v` in revolutions since the interval's start), with the starting guess of
+/// its inverse.
+#[derive(Debug, Clone, Copy, Default)]
+struct LocalCubic {
+    t0: f64,
+    h: f64,
+    y0: f64,
+    dy: f64,
+    c1: f64,
+    c2: f64,
+    c3: f64,
+    c2x2: f64,
+    c3x3: f64,
+    /// the plain iteration from the inverse's Hermite interpolant is usable
+    fast: bool,
+    inv_dy: f64,
+    /// starting guess `s ≈ g(u) = q0 u + q1 u² + … + q4 u⁵`, `u = v / dy`
+    q: [f64; 5],
+}
+
+impl LocalCubic {
+    fn new((t0, h, ya, yb, m0, m1): (f64, f64, f64, f64, f64, f64)) -> Self {
+        let dy = yb - ya;
+        let c1 = m0;
+        let c2 = 3.0 * dy - 2.0 * m0 - m1;
+        let c3 = m0 + m1 - 2.0 * dy;
+        // quintic Hermite data of the inverse g(u) = s, v(s) = u·dy, u ∈ [0, 1]: g(0) = 0,
+        // g(1) = 1, g' = dy / v'(s), g'' = −dy² v''(s) / v'(s)³ at s = 0 and s = 1
+        let fast = dy > 0.0 && m0 > 1e-3 * dy && m1 > 1e-3 * dy;
+        let (mut q, mut inv_dy) = ([1.0, 0.0, 0.0, 0.0, 0.0], 1.0);
+        if fast {
+            inv_dy = 1.0 / dy;
+            let (d0, d1) = (dy / m0, dy / m1);
+            let e0 = -dy * dy * 2.0 * c2 / (m0 * m0 * m0);
+            let e1 = -dy * dy * (2.0 * c2 + 6.0 * c3) / (m1 * m1 * m1);
+            // power form of the quintic Hermite basis with g(0) = 0, g(1) = 1
+            q = [
+                d0,
+                0.5 * e0,
+                10.0 - 6.0 * d0 - 4.0 * d1 - 1.5 * e0 + 0.5 * e1,
+                -15.0 + 8.0 * d0 + 7.0 * d1 + 1.5 * e0 - e1,
+                6.0 - 3.0 * d0 - 3.0 * d1 - 0.5 * e0 + 0.5 * e1,
+            ];
+        }
+        Self {
+            t0,
+            h,
+            y0: ya,
+            dy,
+            c1,
+            c2,
+            c3,
+            c2x2: 2.0 * c2,
+            c3x3: 3.0 * c3,
+            fast,
+            inv_dy,
+            q,
+        }
+    }
+
+    /// Starting guess for `v(s) = rl`.
+    #[inline]
+    fn guess(&self, rl: f64) -> f64 {
+        let u = rl * self.inv_dy;
+        let q = &self.q;
+        u * (q[0] + u * (q[1] + u * (q[2] + u * (q[3] + u * q[4]))))
+    }
+
+    /// `v(s)` and `v'(s)`.
+    #[inline]
+    fn eval(&self, s: f64) -> (f64, f64) {
+        (
+            ((self.c3 * s + self.c2) * s + self.c1) * s,
+            (self.c3x3 * s + self.c2x2) * s + self.c1,
+        )
+    }
+
+    /// Solves `v(s) = rl` for `rl ∈ [0, dy]` (the ends exactly).
+    fn solve(&self, rl: f64) -> f64 {
+        if rl <= 0.0 {
+            return 0.0;
+        }
+        if rl >= self.dy {
+            return 1.0;
+        }
+        if self.fast {
+            let mut s = self.guess(rl);
+            let mut dv_min = f64::INFINITY;
+            for _ in 0..8 {
+                let (v, dv) = self.eval(s);
+                let step = (v - rl) / dv;
+                s -= step;
+                dv_min = dv_min.min(dv);
                 // quadratic convergence: after a Newton step of 1e-9 the error is ~1e-18
-                if (newton && step <= 1e-9) || b - a <= 1e-15 {
+                if step.abs() <= 1e-9 {
+                    if dv_min > 0.0 && (0.0..=1.0).contains(&s) {
+                        return s;
+                    }
+                    break;
+                }
+                if !step.is_finite() {
                     break;
                 }
             }
-            sp = s;
-            vp = rl;
-            f(i, t0 + h * s);
         }
+        self.solve_safeguarded(rl)
+    }
+
+    /// Safeguarded Newton iteration for `v(s) = rl`, `0 < rl < dy`: bracketed in `[0, 1]`,
+    /// bisection whenever a Newton step would leave the bracket.
+    fn solve_safeguarded(&self, rl: f64) -> f64 {
+        let (mut a, mut b) = (0.0, 1.0);
+        let mut s = rl / self.dy;
+        if !(s >= a && s <= b) {
+            s = 0.5;
+        }
+        for _ in 0..200 {
+            let (v, dv) = self.eval(s);
+            let e = v - rl;
+            if e > 0.0 {
+                b = s;
+            } else {
+                a = s;
+            }
+            let mut next = if dv > 0.0 { s - e / dv } else { f64::NAN };
+            let newton = next >= a && next <= b;
+            if !newton {
+                next = 0.5 * (a + b);
+            }
+            let step = (next - s).abs();
+            s = next;
+            // quadratic convergence: after a Newton step of 1e-9 the error is ~1e-18
+            if (newton && step <= 1e-9) || b - a <= 1e-15 {
+                break;
+            }
+        }
+        s
     }
 }
 
@@ -320,11 +501,14 @@ pub(crate) fn resample_finite(
     };
     let coef = spline_coefficients(src);
     let total = revolutions * spr;
-    let mut data = Vec::with_capacity(total);
     let step = 1.0 / spr as f64;
-    angle.times_at((0..total).map(|k| k as f64 * step), |_, t| {
-        data.push(spline_eval(&coef, t * fs_hz));
-    });
+    // two passes over the output: the sample positions (fractional input index), then the
+    // spline at each; separate loops keep the inversion's and the evaluation's work independent
+    let mut data = vec![0.0; total];
+    angle.times_uniform(step, fs_hz, &mut data);
+    for v in &mut data {
+        *v = spline_eval(&coef, *v);
+    }
     Ok(Angular {
         samples_per_rev: spr,
         revolutions,
@@ -344,9 +528,8 @@ pub(crate) fn resample_finite(
 /// processing", IEEE Signal Process. Mag. 16(6), 22–38 (1999), box 2).
 pub fn spline_coefficients(x: &[f64]) -> Vec<f64> {
     let n = x.len();
-    let mut c = x.to_vec();
     if n < 2 {
-        return c;
+        return x.to_vec();
     }
     let z = 3f64.sqrt() - 2.0;
     // causal initialisation: Σ z^k x[k] over the horizon where |z|^k > 1e-17
@@ -357,9 +540,13 @@ pub fn spline_coefficients(x: &[f64]) -> Vec<f64> {
         s += zk * v;
         zk *= z;
     }
+    // causal pass c[k] = x[k] + z c[k − 1], written straight into the output (no copy of x)
+    let mut c = vec![0.0; n];
     c[0] = s;
-    for k in 1..n {
-        c[k] += z * c[k - 1];
+    let mut prev = s;
+    for (o, &v) in c[1..].iter_mut().zip(&x[1..]) {
+        prev = v + z * prev;
+        *o = prev;
     }
     // anti-causal initialisation (mirror boundary)
     c[n - 1] = z / (z * z - 1.0) * (c[n - 1] + z * c[n - 2]);
@@ -376,7 +563,14 @@ pub fn spline_coefficients(x: &[f64]) -> Vec<f64> {
 #[inline]
 pub fn spline_eval(c: &[f64], u: f64) -> f64 {
     let n = c.len() as isize;
-    let i = u.floor();
+    // floor without a libm call (baseline x86-64 has no rounding instruction): exact for
+    // |u| < 2^52, where every float above 2^52 is an integer anyway
+    let i = if u.abs() < 4_503_599_627_370_496.0 {
+        let t = u as i64 as f64;
+        if t > u { t - 1.0 } else { t }
+    } else {
+        u.floor()
+    };
     let f = u - i;
     let i = i as isize;
     let (cm, c0, c1, c2) = if i >= 1 && i + 2 < n {
@@ -533,6 +727,44 @@ mod tests {
                 a.revs_at(*t)
             );
         }
+    }
+
+    #[test]
+    fn uniform_times_invert_the_angle_on_rough_and_flat_intervals() {
+        // Jittered pulses (the Newton start is then a few 1e-7 off and the one-step path must
+        // refuse), a 3× speed jump, and a long first gap that makes the PCHIP end slope zero
+        // (Moler's end formula clamps it), which forces the safeguarded solver. Reference: the
+        // forward PCHIP angle `revs_at` at the returned times, and `times_at` itself.
+        let mut t = vec![0.0, 0.1];
+        for k in 0..60 {
+            let gap = if k < 30 { 0.01 } else { 0.0033 };
+            let jitter = 2e-4 * ((k * 7919 % 13) as f64 / 13.0 - 0.5);
+            t.push(t[t.len() - 1] + gap + jitter);
+        }
+        let p = Pulses::new(t, 3).unwrap();
+        let a = ShaftAngle::from_pulses(&p, 1.5).unwrap();
+        assert_eq!(a.slope[0], 0.0, "the first interval must have a flat end");
+        let step = 1.0 / 64.0;
+        let total = (a.total_revs() / step) as usize + 5; // a few beyond the end: clamped
+        let scale = 1000.0;
+        let mut out = vec![0.0; total];
+        a.times_uniform(step, scale, &mut out);
+        let mut by_times_at = vec![0.0; total];
+        a.times_at((0..total).map(|k| k as f64 * step), |i, t| {
+            by_times_at[i] = t
+        });
+        let (_, t_last) = a.span_s();
+        for (j, (&u, &t)) in out.iter().zip(&by_times_at).enumerate() {
+            let r = (j as f64 * step).min(a.total_revs());
+            let tu = u / scale;
+            assert!(
+                (a.revs_at(tu) - r).abs() < 1e-12,
+                "{j}: {} vs {r}",
+                a.revs_at(tu)
+            );
+            assert!((tu - t).abs() <= 1e-15 * t_last, "{j}: {tu} vs {t}");
+        }
+        assert_eq!(out[total - 1] / scale, t_last);
     }
 
     #[test]

@@ -83,9 +83,24 @@ const MEDIAN_HALF_WINDOW: usize = 10;
 /// Low and high levels of a signal: its 0.1 % and 99.9 % quantiles, from a 4096-bin histogram
 /// (of a regular subsample of at least 250 000 samples for long records).
 pub fn levels(x: &[f64]) -> (f64, f64) {
+    // eight independent running extremes (the comparisons vectorise; `v < lo` is false for
+    // NaN, so NaN is ignored as by `f64::min`), combined at the end
+    let mut lo8 = [f64::INFINITY; 8];
+    let mut hi8 = [f64::NEG_INFINITY; 8];
+    let chunks = x.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for j in 0..8 {
+            let v = c[j];
+            lo8[j] = if v < lo8[j] { v } else { lo8[j] };
+            hi8[j] = if v > hi8[j] { v } else { hi8[j] };
+        }
+    }
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &v in x {
+    for &v in lo8.iter().chain(rest) {
         lo = lo.min(v);
+    }
+    for &v in hi8.iter().chain(rest) {
         hi = hi.max(v);
     }
     if x.is_empty() || hi <= lo {

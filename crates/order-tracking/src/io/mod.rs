@@ -98,7 +98,7 @@ impl Measurement {
                     ),
                 });
             }
-            if let Some(index) = c.data.iter().position(|v| !v.is_finite()) {
+            if let Err(Error::NonFinite { index, .. }) = crate::error::check_finite(&c.data) {
                 return Err(Error::NonFiniteChannel {
                     channel: c.name.clone(),
                     index,
