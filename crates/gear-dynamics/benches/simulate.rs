@@ -1,8 +1,9 @@
 //! `simulate`: one second of the paper's helical rig (18/35, β = 21.5°, 60 slices, PEM mesh with
-//! DIN 7 profile errors), 45 rps, healthy and BT3, single thread, tsit45 at the default
-//! tolerance (rtol 1e-5, the tolerance at which the first 30 GM harmonics have converged to
-//! < 1 %, see tests/convergence.rs). The realtime factor is simulated seconds (1 s recorded +
-//! 0.25 s transient) per wall second: 1.25 / median.
+//! DIN 7 profile errors), 45 rps, healthy and BT3, single thread, with the default integrator
+//! (the modal exponential integrator, `modal_step_s` = 3 µs, order 2: the step at which the
+//! first 30 GM harmonics have converged to < 1 %, see tests/convergence.rs). The realtime
+//! factor is simulated seconds (1 s recorded + 0.25 s transient) per wall second:
+//! 1.25 / median.
 
 #![allow(clippy::expect_used)]
 

@@ -4,9 +4,12 @@
 //! driven by the time-varying mesh stiffness of `mesh-stiffness`.
 //!
 //! This crate owns: mass, stiffness and damping assembly ([`model`]), modal analysis of the
-//! cycle-averaged system (faer), numerical integration with diffsol or a fixed-step RK4
-//! ([`solve`]), the prescribed motor drive ([`drive`]), and the simulated sensor record
-//! (accelerations, tachometer, metadata; [`record`]).
+//! cycle-averaged system (faer), numerical integration ([`solve`]: by default the modal
+//! exponential integrator of [`modal`], exact for the averaged linear system and implicit in
+//! the time-varying unilateral mesh, > 10× faster than real time on the paper's rig; diffsol's
+//! tsit45 and bdf and a fixed-step RK4 as independent references), the prescribed motor drive
+//! ([`drive`]), and the simulated sensor record (accelerations, tachometer, metadata;
+//! [`record`]).
 //!
 //! The model (SPEC.md §4; Dadon et al. 2018, Cohen et al. 2024): M ü + C u̇ + K(θ) u = F_ex with
 //! u = [x_g, y_g, x_p, y_p, θ_g, θ_p, θ_brake, z_g, z_p, φ_g, φ_p, ψ_g, ψ_p]. The mesh enters slice
@@ -30,6 +33,7 @@ pub mod error;
 pub mod geometry;
 pub mod linalg;
 pub mod meshes;
+pub mod modal;
 pub mod model;
 pub mod params;
 pub mod record;

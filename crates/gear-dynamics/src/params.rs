@@ -224,7 +224,10 @@ impl DynamicsParams {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SolverKind {
-    /// diffsol's explicit adaptive Tsitouras 4(5) (default).
+    /// The crate's modal exponential integrator (default): exact for the cycle-averaged linear
+    /// system, implicit in the mesh's time-varying unilateral part (see [`crate::modal`]).
+    Modal,
+    /// diffsol's explicit adaptive Tsitouras 4(5).
     Tsit45,
     /// diffsol's implicit adaptive BDF (for stiff configurations).
     Bdf,
@@ -265,6 +268,13 @@ pub struct SimulationParams {
     pub absolute_tolerance: f64,
     /// Step of the fixed-step integrator (`solver = "rk4"`), s.
     pub fixed_step_s: f64,
+    /// Largest step of the modal integrator (`solver = "modal"`), s: each sample interval is
+    /// split into equal steps of at most this (and of at most 2.4 / ω_max, see
+    /// [`crate::modal::MAX_PHASE_PER_STEP`]). Its "tolerance": halving it changes the first 30
+    /// gearmesh harmonics of the paper's rig by < 1 %.
+    pub modal_step_s: f64,
+    /// Interpolation order of the mesh force in the modal integrator (1, 2 or 3).
+    pub modal_order: u32,
     /// Maximum number of solver steps over the whole run.
     pub max_steps: u64,
     /// Stop the adaptive solver exactly on the stiffness discontinuities of the mesh model.
@@ -295,10 +305,12 @@ impl Default for SimulationParams {
             duration_s: 2.0,
             transient_s: 0.25,
             sample_rate_hz: 50_000.0,
-            solver: SolverKind::Tsit45,
+            solver: SolverKind::Modal,
             relative_tolerance: 1e-5,
             absolute_tolerance: 1e-11,
             fixed_step_s: 2e-6,
+            modal_step_s: 3e-6,
+            modal_order: 2,
             max_steps: 2_000_000_000,
             stop_at_discontinuities: true,
             unilateral_contact: true,
@@ -350,6 +362,13 @@ impl SimulationParams {
             ));
         }
         positive(p, &f("fixed_step_s"), self.fixed_step_s);
+        positive(p, &f("modal_step_s"), self.modal_step_s);
+        if !(1..=crate::modal::MAX_ORDER as u32).contains(&self.modal_order) {
+            p.push(Problem::new(
+                f("modal_order"),
+                format!("must be 1, 2 or 3, got {}", self.modal_order),
+            ));
+        }
         if self.max_steps == 0 {
             p.push(Problem::new(f("max_steps"), "must be > 0"));
         }

@@ -1,5 +1,6 @@
-//! Time integration of M ũ'' + C ũ' + K(s) ũ = F in first-order form, with diffsol (tsit45,
-//! bdf) or the crate's own fixed-step RK4.
+//! Time integration of M ũ'' + C ũ' + K(s) ũ = F: the modal exponential integrator
+//! ([`crate::modal`], the default), or in first-order form with diffsol (tsit45, bdf) or the
+//! crate's own fixed-step RK4.
 //!
 //! The state is the deformation ũ = u − u_n relative to the nominal rigid kinematics
 //! u_n (θ_p = φ_m(t), θ_g = θ_brake = φ_m(t) z_p / z_g, everything else 0), with φ_m the
@@ -32,14 +33,14 @@ pub const NS: usize = 2 * N;
 
 /// The right-hand side of the first-order system and its bookkeeping.
 pub struct Rhs<'a> {
-    model: &'a Model,
-    mesh: &'a dyn MeshModel,
-    motor: &'a MotorProfile,
-    force: [f64; N],
+    pub(crate) model: &'a Model,
+    pub(crate) mesh: &'a dyn MeshModel,
+    pub(crate) motor: &'a MotorProfile,
+    pub(crate) force: [f64; N],
     inv_mass: [f64; N],
     zp_over_tau: f64,
-    inv_ratio: f64,
-    unilateral: bool,
+    pub(crate) inv_ratio: f64,
+    pub(crate) unilateral: bool,
     buf: RefCell<Vec<SliceContact>>,
     evals: Cell<u64>,
     bad: Cell<Option<f64>>,
@@ -309,6 +310,7 @@ pub fn integrate(
     };
     let stats = match sim.solver {
         SolverKind::Rk4 => rk4(rhs, sim, y0, grid, obs),
+        SolverKind::Modal => crate::modal::run(rhs, sim, y0, grid, obs),
         SolverKind::Tsit45 | SolverKind::Bdf => diffsol_run(rhs, sim, y0, grid, stops, obs),
     }?;
     rhs.check_finite()?;

@@ -106,10 +106,11 @@ fn modal_solution(model: &Model, q0: &[(usize, f64)], t: f64) -> [f64; 13] {
 }
 
 #[test]
-fn linear_free_decay_matches_modal_solution_with_diffsol_and_rk4() {
+fn linear_free_decay_matches_modal_solution_with_every_integrator() {
     // Reference: the closed-form modal solution of the linear damped system (classical modal
     // damping), for a start in a mix of modes 0, 2 and 5; the helical geometry couples axial
-    // motion and tilts into the mesh.
+    // motion and tilts into the mesh. The modal integrator propagates the averaged system
+    // exactly (a constant mesh has no departure from it), so it must agree to rounding.
     let k = 4.0e8;
     let mesh = ConstantMesh {
         stiffness_n_per_m: k,
@@ -125,7 +126,11 @@ fn linear_free_decay_matches_modal_solution_with_diffsol_and_rk4() {
         n: 150,
     };
     let scale = u0.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-    for (solver, tol) in [(SolverKind::Tsit45, 2e-4), (SolverKind::Rk4, 2e-4)] {
+    for (solver, tol) in [
+        (SolverKind::Tsit45, 2e-4),
+        (SolverKind::Rk4, 2e-4),
+        (SolverKind::Modal, 1e-9),
+    ] {
         let sim = SimulationParams {
             load_nm: 0.0,
             unilateral_contact: false,
@@ -149,11 +154,12 @@ fn linear_free_decay_matches_modal_solution_with_diffsol_and_rk4() {
 }
 
 #[test]
-fn diffsol_and_fixed_step_agree_on_the_nonlinear_spur_mesh() {
+fn diffsol_modal_and_fixed_step_agree_on_the_nonlinear_spur_mesh() {
     // Reference: the crate's independent fixed-step RK4 (h = 0.5 µs) on the same problem; the
     // rectangular-wave mesh (GMS alternating 4e8 / 5e8 N/m) jumps twice per cycle, exercising
-    // the stops at discontinuities. (A pure 0/1-pair wave loses contact and turns chaotic,
-    // which no two integrators reproduce over a long run.)
+    // the stops at discontinuities (and, for the modal integrator, the mesh without a moments
+    // fast path). (A pure 0/1-pair wave loses contact and turns chaotic, which no two
+    // integrators reproduce over a long run.)
     let mesh = RectangularMesh {
         base_stiffness_n_per_m: 3e8,
         ..RectangularMesh::healthy(1e8, 1.6, 35)
@@ -166,16 +172,6 @@ fn diffsol_and_fixed_step_agree_on_the_nonlinear_spur_mesh() {
         ..SimulationParams::default()
     };
     let info = RunInfo::default();
-    let a = simulate(
-        &model,
-        &mesh,
-        &SimulationParams {
-            relative_tolerance: 1e-7,
-            ..base.clone()
-        },
-        &info,
-    )
-    .unwrap();
     let b = simulate(
         &model,
         &mesh,
@@ -187,22 +183,35 @@ fn diffsol_and_fixed_step_agree_on_the_nonlinear_spur_mesh() {
         &info,
     )
     .unwrap();
-    assert_eq!(a.len(), b.len());
-    let rms = |x: &[f64]| (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt();
-    let diff: Vec<f64> = a
-        .vertical_g
-        .iter()
-        .zip(&b.vertical_g)
-        .map(|(p, q)| p - q)
-        .collect();
-    let rel = rms(&diff) / rms(&a.vertical_g);
-    println!(
-        "rms vertical {} g, relative difference {rel:e}, tsit45 {:?}",
-        rms(&a.vertical_g),
-        a.meta.stats
-    );
-    assert!(rel < 1e-3, "relative difference {rel:e}");
-    assert!(a.meta.stats.discontinuity_stops > 10);
+    for (solver, tol) in [(SolverKind::Tsit45, 1e-3), (SolverKind::Modal, 1e-3)] {
+        let a = simulate(
+            &model,
+            &mesh,
+            &SimulationParams {
+                solver,
+                relative_tolerance: 1e-7,
+                ..base.clone()
+            },
+            &info,
+        )
+        .unwrap();
+        assert_eq!(a.len(), b.len());
+        let rms = |x: &[f64]| (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt();
+        let diff: Vec<f64> = a
+            .vertical_g
+            .iter()
+            .zip(&b.vertical_g)
+            .map(|(p, q)| p - q)
+            .collect();
+        let rel = rms(&diff) / rms(&a.vertical_g);
+        println!(
+            "{solver:?}: rms vertical {} g, relative difference {rel:e}, {:?}",
+            rms(&a.vertical_g),
+            a.meta.stats
+        );
+        assert!(rel < tol, "{solver:?}: relative difference {rel:e}");
+        assert!(a.meta.stats.discontinuity_stops > 10);
+    }
 }
 
 /// Amplitude of the Fourier component of `x` at frequency `f` (single-bin DFT).
@@ -342,13 +351,21 @@ fn zero_tolerance_and_bad_simulation_values_name_the_keys() {
     let sim = SimulationParams {
         relative_tolerance: 0.0,
         sample_rate_hz: -1.0,
+        modal_step_s: 0.0,
+        modal_order: 4,
         ..SimulationParams::default()
     };
     let msg = simulate(&model, &mesh, &sim, &RunInfo::default())
         .unwrap_err()
         .to_string();
-    assert!(msg.contains("simulation.relative_tolerance"), "{msg}");
-    assert!(msg.contains("simulation.sample_rate_hz"), "{msg}");
+    for key in [
+        "simulation.relative_tolerance",
+        "simulation.sample_rate_hz",
+        "simulation.modal_step_s",
+        "simulation.modal_order",
+    ] {
+        assert!(msg.contains(key), "{key}: {msg}");
+    }
 }
 
 #[test]
@@ -402,7 +419,7 @@ fn solver_failure_is_a_typed_error_with_the_time() {
         max_steps: 50,
         ..SimulationParams::default()
     };
-    for solver in [SolverKind::Tsit45, SolverKind::Rk4] {
+    for solver in [SolverKind::Tsit45, SolverKind::Rk4, SolverKind::Modal] {
         match simulate(
             &model,
             &mesh,

@@ -149,8 +149,7 @@ impl MeshMoments {
     /// documentation; always true with nothing in contact).
     #[inline]
     pub fn all_closed(&self, d0: f64, d1: f64) -> bool {
-        self.z_min > self.z_max
-            || d0 - self.e_max + (self.z_min * d1).min(self.z_max * d1) > 0.0
+        self.z_min > self.z_max || d0 - self.e_max + (self.z_min * d1).min(self.z_max * d1) > 0.0
     }
 }
 

@@ -131,6 +131,8 @@ struct FaultLayer {
     present: Vec<bool>,
     n_intervals: usize,
     all_removed: bool,
+    /// The slices with at least one removed interval (ascending).
+    damaged: Vec<usize>,
 }
 
 impl FaultLayer {
@@ -154,6 +156,8 @@ struct PairSpan<'a> {
     fault: Option<&'a FaultLayer>,
     ep: &'a [[f64; 2]],
     eg: &'a [[f64; 2]],
+    /// Pinion and gear tooth of the pair.
+    teeth: (usize, usize),
 }
 
 impl PairSpan<'_> {
@@ -203,6 +207,14 @@ pub struct TabulatedMesh {
     k_tab: Vec<f64>,
     /// (k_i, k_{i+1} − k_i) per tabulation interval (the hot-path form of `k_tab`).
     k_lin: Vec<[f64; 2]>,
+    /// Prefix sums along each residue class i ≡ r (mod m_step) of the table intervals, for the
+    /// O(1) moments of a pair's bulk: (a, q a, q² a, b, q b, q² b) with (a, b) = `k_lin[i]` and
+    /// q = i / m_step. Empty when the grid is not aligned (m_step = 0).
+    pre_k: Vec<[f64; 6]>,
+    /// The same for the error products of each pinion / gear tooth, `last` per tooth:
+    /// (a e, a d + b e, b d, and the three times q) with (e, d) the tooth's error interval.
+    pre_ep: Vec<[f64; 6]>,
+    pre_eg: Vec<[f64; 6]>,
     fault: Option<FaultLayer>,
     errors: Option<(ProfileErrors, ProfileErrors)>,
     /// Per tooth, (e_i, e_{i+1} − e_i) along u for the pinion and the gear (gear reversed:
@@ -358,6 +370,47 @@ impl TabulatedMesh {
             }
         }
         let has_errors = errors.is_some();
+        let (pre_k, pre_ep, pre_eg) = if m_step > 0 {
+            let m = m_step;
+            let chain = |vals: &mut Vec<[f64; 6]>, base: usize| {
+                for i in m..last {
+                    let prev = vals[base + i - m];
+                    let v = &mut vals[base + i];
+                    for c in 0..6 {
+                        v[c] += prev[c];
+                    }
+                }
+            };
+            let mut pk: Vec<[f64; 6]> = k_lin
+                .iter()
+                .enumerate()
+                .map(|(i, &[a, b])| {
+                    let q = (i / m) as f64;
+                    [a, q * a, q * q * a, b, q * b, q * q * b]
+                })
+                .collect();
+            chain(&mut pk, 0);
+            let products = |err: &[[f64; 2]]| -> Vec<[f64; 6]> {
+                let mut out: Vec<[f64; 6]> = err
+                    .iter()
+                    .enumerate()
+                    .map(|(idx, &[e, d])| {
+                        let i = idx % last;
+                        let [a, b] = k_lin[i];
+                        let q = (i / m) as f64;
+                        let (x, y, w) = (a * e, a * d + b * e, b * d);
+                        [x, y, w, q * x, q * y, q * w]
+                    })
+                    .collect();
+                for t in 0..err.len() / last {
+                    chain(&mut out, t * last);
+                }
+                out
+            };
+            (pk, products(&err_p), products(&err_g))
+        } else {
+            (Vec::new(), Vec::new(), Vec::new())
+        };
         Ok(Self {
             error_coupling: params.error_coupling,
             has_errors,
@@ -381,6 +434,9 @@ impl TabulatedMesh {
             last,
             k_tab,
             k_lin,
+            pre_k,
+            pre_ep,
+            pre_eg,
             fault,
             errors,
             err_p,
@@ -474,11 +530,15 @@ impl TabulatedMesh {
                 present.push(on);
             }
         }
+        let damaged = (0..params.slices)
+            .filter(|&j| present[j * n_intervals..(j + 1) * n_intervals].contains(&false))
+            .collect();
         Ok(FaultLayer {
             member: f.member,
             tooth: f.tooth,
             breaks,
             present,
+            damaged,
             n_intervals,
             all_removed: f.mask.is_all_removed(),
         })
@@ -648,6 +708,7 @@ impl TabulatedMesh {
                 fault,
                 ep,
                 eg,
+                teeth: (this_p, this_g),
             });
         }
     }
@@ -919,41 +980,15 @@ impl TabulatedMesh {
         self.for_each_pair(s, |p| {
             a.z_min = a.z_min.min(self.z_m[p.j0]);
             a.z_max = a.z_max.max(self.z_m[p.j1 - 1]);
-            match p.fault {
-                None => {
-                    let (ja, jb) = self.fast_range(p);
-                    for j in (p.j0..ja).chain(jb.max(ja)..p.j1) {
+            self.pair_moments(p, &mut a);
+            if let Some(fl) = p.fault {
+                // The damaged tooth: the healthy sums minus the slices whose contact point lies
+                // in a removed cell (the bounds z_min, z_max, e_max stay valid, if wider).
+                for &j in &fl.damaged {
+                    if j >= p.j0 && j < p.j1 && !fl.present(j, self.u_of(p, j)) {
                         let (i, fr) = self.locate(p, j);
                         let k = self.k_at(i, fr) * self.entry_fraction(p, j);
-                        a.add(k, self.z_m[j], p.error(i, fr));
-                    }
-                    if let Some((_, hi)) = self.fast_indices(p, ja, jb) {
-                        let m = self.m_step;
-                        let fr = p.fr0;
-                        let zs = &self.z_m[ja..jb];
-                        if p.ep.is_empty() {
-                            for (t, &z) in zs.iter().enumerate() {
-                                let [x, y] = self.k_lin[hi - t * m];
-                                a.add(x + fr * y, z, 0.0);
-                            }
-                        } else {
-                            for (t, &z) in zs.iter().enumerate() {
-                                let i = hi - t * m;
-                                let [x, y] = self.k_lin[i];
-                                let [e1, d1] = p.ep[i];
-                                let [e2, d2] = p.eg[i];
-                                a.add(x + fr * y, z, e1 + e2 + fr * (d1 + d2));
-                            }
-                        }
-                    }
-                }
-                Some(fl) => {
-                    for j in p.j0..p.j1 {
-                        if fl.present(j, self.u_of(p, j)) {
-                            let (i, fr) = self.locate(p, j);
-                            let k = self.k_at(i, fr) * self.entry_fraction(p, j);
-                            a.add(k, self.z_m[j], p.error(i, fr));
-                        }
+                        a.add(-k, self.z_m[j], p.error(i, fr));
                     }
                 }
             }
@@ -967,6 +1002,81 @@ impl TabulatedMesh {
             a.e_max = e;
         }
         a
+    }
+
+    /// Adds the moments of every slice of pair `p` in contact, as if intact.
+    #[inline]
+    fn pair_moments(&self, p: &PairSpan<'_>, a: &mut MeshMoments) {
+        let (ja, jb) = self.fast_range(p);
+        for j in (p.j0..ja).chain(jb.max(ja)..p.j1) {
+            let (i, fr) = self.locate(p, j);
+            let k = self.k_at(i, fr) * self.entry_fraction(p, j);
+            a.add(k, self.z_m[j], p.error(i, fr));
+        }
+        let Some((lo, hi)) = self.fast_indices(p, ja, jb) else {
+            return;
+        };
+        let m = self.m_step;
+        let fr = p.fr0;
+        let zs = &self.z_m[ja..jb];
+        if !self.pre_k.is_empty()
+            && (p.ep.is_empty() || self.error_coupling == ErrorCoupling::Equivalent)
+        {
+            self.bulk_moments(p, a, ja, lo, hi);
+        } else if p.ep.is_empty() {
+            for (t, &z) in zs.iter().enumerate() {
+                let [x, y] = self.k_lin[hi - t * m];
+                a.add(x + fr * y, z, 0.0);
+            }
+        } else {
+            for (t, &z) in zs.iter().enumerate() {
+                let i = hi - t * m;
+                let [x, y] = self.k_lin[i];
+                let [e1, d1] = p.ep[i];
+                let [e2, d2] = p.eg[i];
+                a.add(x + fr * y, z, e1 + e2 + fr * (d1 + d2));
+            }
+        }
+    }
+
+    /// Adds the moments of the bulk [ja, …] of pair `p` (table intervals lo, lo + m, …, hi)
+    /// from the prefix sums: with q = i / m the slice is j = Q − q and z_j = Z − q Δz, so
+    /// Σ k z = Z Σk − Δz Σ q k and Σ k z² = Z² Σk − 2 Z Δz Σ q k + Δz² Σ q² k.
+    #[inline]
+    fn bulk_moments(&self, p: &PairSpan<'_>, a: &mut MeshMoments, ja: usize, lo: usize, hi: usize) {
+        let m = self.m_step;
+        let fr = p.fr0;
+        let range = |pre: &[[f64; 6]], base: usize| -> [f64; 6] {
+            let top = pre[base + hi];
+            if lo >= m {
+                let bot = pre[base + lo - m];
+                std::array::from_fn(|c| top[c] - bot[c])
+            } else {
+                top
+            }
+        };
+        let r = range(&self.pre_k, 0);
+        let k = r[0] + fr * r[3];
+        let k1 = r[1] + fr * r[4];
+        let k2 = r[2] + fr * r[5];
+        let dz = if self.z_m.len() > 1 {
+            self.z_m[1] - self.z_m[0]
+        } else {
+            0.0
+        };
+        let zz = self.z_m[ja] + (hi / m) as f64 * dz;
+        a.k += k;
+        a.kz += zz * k - dz * k1;
+        a.kzz += zz * zz * k - 2.0 * zz * dz * k1 + dz * dz * k2;
+        if !p.ep.is_empty() {
+            let (tp, tg) = p.teeth;
+            let ep = range(&self.pre_ep, tp * self.last);
+            let eg = range(&self.pre_eg, tg * self.last);
+            let ke = ep[0] + eg[0] + fr * (ep[1] + eg[1]) + fr * fr * (ep[2] + eg[2]);
+            let ke1 = ep[3] + eg[3] + fr * (ep[4] + eg[4]) + fr * fr * (ep[5] + eg[5]);
+            a.ke += ke;
+            a.kze += zz * ke - dz * ke1;
+        }
     }
 
     fn stiffness_sum(&self, s: f64) -> f64 {

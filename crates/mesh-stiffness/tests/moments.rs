@@ -37,8 +37,9 @@ fn check(mesh: &TabulatedMesh, what: &str) {
                 m.z_min <= r.z_min + 1e-15 && m.z_max >= r.z_max - 1e-15,
                 "{what} s {s}"
             );
+            // e_max is an upper bound (exact for the equivalent coupling and intact teeth).
             assert!(
-                (m.e_max - r.e_max).abs() <= 1e-15 + 1e-9 * r.e_max.abs(),
+                m.e_max >= r.e_max - 1e-15 - 1e-9 * r.e_max.abs(),
                 "{what} s {s}: e_max {} vs {}",
                 m.e_max,
                 r.e_max
