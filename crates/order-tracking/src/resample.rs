@@ -162,33 +162,33 @@ impl ShaftAngle {
         }
     }
 
-    /// `out[j] = scale · t(j · step)`: [`ShaftAngle::times_at`] for the uniform angles
-    /// `0, step, 2 step, …` (the same interval for each angle, the same solution), one interval
-    /// at a time so the loop over its angles carries no search.
-    pub fn times_uniform(&self, step: f64, scale: f64, out: &mut [f64]) {
+    /// `scale · t(j · step)` for `j = 0 … count − 1`: [`ShaftAngle::times_at`] for the uniform
+    /// angles `0, step, 2 step, …` (the same interval for each angle, the same acceptance
+    /// test), one interval at a time so the loop over its angles carries no search.
+    pub fn times_uniform(&self, step: f64, scale: f64, count: usize) -> Vec<f64> {
         let n = self.t.len();
-        let total = out.len();
+        let mut out = Vec::with_capacity(count);
         let mut j0 = 0usize;
         for k in 0..n - 1 {
-            if j0 >= total {
+            if j0 >= count {
                 break;
             }
             // angles of interval k: r ≤ rev[k + 1] (the last interval takes the rest), exactly
             // as `times_at` assigns them
             let j1 = if k + 2 >= n {
-                total
+                count
             } else {
                 let y1 = self.rev[k + 1];
                 let est = (y1 / step).floor();
                 let mut j = if est.is_finite() && est >= 0.0 {
-                    (est as usize).saturating_add(1).clamp(j0, total)
+                    (est as usize).saturating_add(1).clamp(j0, count)
                 } else {
                     j0
                 };
                 while j > j0 && (j - 1) as f64 * step > y1 {
                     j -= 1;
                 }
-                while j < total && j as f64 * step <= y1 {
+                while j < count && j as f64 * step <= y1 {
                     j += 1;
                 }
                 j
@@ -197,56 +197,61 @@ impl ShaftAngle {
                 continue;
             }
             let c = LocalCubic::new(self.interval(k));
-            if c.fast && self.uniform_fast(&c, j0, step, scale, &mut out[j0..j1]) {
-                j0 = j1;
-                continue;
+            if c.fast {
+                let start = out.len();
+                if uniform_fast(&c, j0, j1, step, scale, &mut out) {
+                    j0 = j1;
+                    continue;
+                }
+                out.truncate(start);
             }
-            for (j, o) in (j0..j1).zip(&mut out[j0..j1]) {
+            out.extend((j0..j1).map(|j| {
                 let rl = (j as f64 * step - c.y0).clamp(0.0, c.dy);
-                *o = (c.t0 + c.h * c.solve(rl)) * scale;
-            }
+                (c.t0 + c.h * c.solve(rl)) * scale
+            }));
             j0 = j1;
         }
+        out
     }
+}
 
-    /// The angles `(j0 + i) · step` of one interval by one Newton step each from the inverse's
-    /// interpolant, without branches, so that consecutive angles overlap in the pipeline;
-    /// `false` (and `out` to be recomputed) when any angle did not meet the acceptance test of
-    /// [`ShaftAngle::times_at`].
-    fn uniform_fast(
-        &self,
-        c: &LocalCubic,
-        j0: usize,
-        step: f64,
-        scale: f64,
-        out: &mut [f64],
-    ) -> bool {
-        let mut bad = false;
-        // an f64 counter: exact for integers, the same value as `j as f64`
-        let mut jf = j0 as f64;
-        for o in out.iter_mut() {
-            let d = jf * step - c.y0;
-            jf += 1.0;
-            // (r − y0).clamp(0, dy)
-            let rl = if d > 0.0 {
-                if d < c.dy { d } else { c.dy }
-            } else {
-                0.0
-            };
-            // one Newton step from the inverse's quintic interpolant (enough for a smooth speed)
-            let g = c.guess(rl);
-            let (v, dv) = c.eval(g);
-            let st = (v - rl) / dv;
-            let x = g - st;
-            // the end of the interval exactly, as `LocalCubic::solve` gives it
-            let end = rl >= c.dy;
-            let ok = st.abs() <= 1e-9 && dv > 0.0 && (0.0..=1.0).contains(&x);
-            bad |= !(ok || end);
-            let x = if end { 1.0 } else { x };
-            *o = (c.t0 + c.h * x) * scale;
-        }
-        !bad
-    }
+/// Appends `scale · t(j · step)` for `j = j0 … j1 − 1` of one interval to `out`, by one
+/// Newton step each from the inverse's interpolant, without branches, so that consecutive
+/// angles overlap in the pipeline; `false` (and the appended values to be recomputed) when any
+/// angle did not meet the acceptance test of [`ShaftAngle::times_at`].
+fn uniform_fast(
+    c: &LocalCubic,
+    j0: usize,
+    j1: usize,
+    step: f64,
+    scale: f64,
+    out: &mut Vec<f64>,
+) -> bool {
+    let mut bad = false;
+    // an f64 counter: exact for integers, the same value as `j as f64`
+    let mut jf = j0 as f64;
+    out.extend((j0..j1).map(|_| {
+        let d = jf * step - c.y0;
+        jf += 1.0;
+        // (r − y0).clamp(0, dy)
+        let rl = if d > 0.0 {
+            if d < c.dy { d } else { c.dy }
+        } else {
+            0.0
+        };
+        // one Newton step from the inverse's quintic interpolant (enough for a smooth speed)
+        let g = c.guess(rl);
+        let (v, dv) = c.eval(g);
+        let st = (v - rl) / dv;
+        let x = g - st;
+        // the end of the interval exactly, as `LocalCubic::solve` gives it
+        let end = rl >= c.dy;
+        let ok = st.abs() <= 1e-9 && dv > 0.0 && (0.0..=1.0).contains(&x);
+        bad |= !(ok || end);
+        let x = if end { 1.0 } else { x };
+        (c.t0 + c.h * x) * scale
+    }));
+    !bad
 }
 
 /// One interval's Hermite cubic in local coordinates, `v(s) = c1 s + c2 s² + c3 s³` for
@@ -504,8 +509,7 @@ pub(crate) fn resample_finite(
     let step = 1.0 / spr as f64;
     // two passes over the output: the sample positions (fractional input index), then the
     // spline at each; separate loops keep the inversion's and the evaluation's work independent
-    let mut data = vec![0.0; total];
-    angle.times_uniform(step, fs_hz, &mut data);
+    let mut data = angle.times_uniform(step, fs_hz, total);
     for v in &mut data {
         *v = spline_eval(&coef, *v);
     }
@@ -540,22 +544,117 @@ pub fn spline_coefficients(x: &[f64]) -> Vec<f64> {
         s += zk * v;
         zk *= z;
     }
-    // causal pass c[k] = x[k] + z c[k − 1], written straight into the output (no copy of x)
-    let mut c = vec![0.0; n];
-    c[0] = s;
-    let mut prev = s;
-    for (o, &v) in c[1..].iter_mut().zip(&x[1..]) {
-        prev = v + z * prev;
-        *o = prev;
-    }
-    // anti-causal initialisation (mirror boundary)
-    c[n - 1] = z / (z * z - 1.0) * (c[n - 1] + z * c[n - 2]);
-    for k in (0..n - 1).rev() {
-        c[k] = z * (c[k + 1] - c[k]);
+    let mut c = x.to_vec();
+    if n < SPLIT_MIN {
+        c[0] = s;
+        for k in 1..n {
+            c[k] += z * c[k - 1];
+        }
+        // anti-causal initialisation (mirror boundary)
+        c[n - 1] = z / (z * z - 1.0) * (c[n - 1] + z * c[n - 2]);
+        for k in (0..n - 1).rev() {
+            c[k] = z * (c[k + 1] - c[k]);
+        }
+    } else {
+        prefilter_in_segments(&mut c, s, z);
     }
     // the prefilter's gain 6 is folded into `spline_eval` (its weights are not divided by 6),
     // which saves a pass over the record
     c
+}
+
+/// Records at least this long are prefiltered in [`spline_coefficients`] as four chains side
+/// by side.
+const SPLIT_MIN: usize = 1 << 14;
+
+/// The two first-order recursions of [`spline_coefficients`] on `c` (holding the samples),
+/// `c[0]` of the causal pass being `c0`. Each recursion is latency-bound as one chain, so the
+/// record is cut into four segments run side by side, each started from zero; the exact
+/// result then differs only by the previous segment's end value times `z^k` at distance `k`
+/// (both recursions are linear with coefficient `z`), which is added back until it
+/// underflows. The result equals the single chain's up to rounding.
+fn prefilter_in_segments(c: &mut [f64], c0: f64, z: f64) {
+    let n = c.len();
+    let len = n / 4;
+    // causal pass c[k] = x[k] + z c[k − 1]
+    {
+        let (a, r) = c.split_at_mut(len);
+        let (b, r) = r.split_at_mut(len);
+        let (d, e) = r.split_at_mut(len);
+        a[0] = c0;
+        let mut p = [a[0], b[0], d[0], e[0]];
+        for j in 1..len {
+            p[0] = a[j] + z * p[0];
+            a[j] = p[0];
+            p[1] = b[j] + z * p[1];
+            b[j] = p[1];
+            p[2] = d[j] + z * p[2];
+            d[j] = p[2];
+            p[3] = e[j] + z * p[3];
+            e[j] = p[3];
+        }
+        for v in &mut e[len..] {
+            p[3] = *v + z * p[3];
+            *v = p[3];
+        }
+    }
+    for s in 1..4 {
+        let start = s * len;
+        let mut corr = c[start - 1];
+        for v in &mut c[start..] {
+            corr *= z;
+            if corr == 0.0 {
+                break;
+            }
+            *v += corr;
+        }
+    }
+    // anti-causal pass c[k] = z (c[k + 1] − c[k]), mirror initialisation at the end
+    c[n - 1] = z / (z * z - 1.0) * (c[n - 1] + z * c[n - 2]);
+    {
+        let (a, r) = c.split_at_mut(len);
+        let (b, r) = r.split_at_mut(len);
+        let (d, e) = r.split_at_mut(len);
+        // align the chains: every segment then has `top` steps left, k = top − 1 … 0
+        let m = e.len();
+        let (mut p, top) = if m > len {
+            // the last segment's extra samples first, from its top (the initial value)
+            let mut p3 = e[m - 1];
+            for k in (len..m - 1).rev() {
+                p3 = z * (p3 - e[k]);
+                e[k] = p3;
+            }
+            // the other segments start from a zero beyond their top
+            ([0.0, 0.0, 0.0, p3], len)
+        } else {
+            // m == len: the last segment's top is the initial value; the others take one step
+            a[len - 1] = z * (0.0 - a[len - 1]);
+            b[len - 1] = z * (0.0 - b[len - 1]);
+            d[len - 1] = z * (0.0 - d[len - 1]);
+            ([a[len - 1], b[len - 1], d[len - 1], e[len - 1]], len - 1)
+        };
+        for k in (0..top).rev() {
+            p[0] = z * (p[0] - a[k]);
+            a[k] = p[0];
+            p[1] = z * (p[1] - b[k]);
+            b[k] = p[1];
+            p[2] = z * (p[2] - d[k]);
+            d[k] = p[2];
+            p[3] = z * (p[3] - e[k]);
+            e[k] = p[3];
+        }
+    }
+    for s in (0..3).rev() {
+        let end = (s + 1) * len; // first sample of the next segment
+        let mut corr = c[end];
+        for v in c[..end].iter_mut().rev() {
+            corr *= z;
+            if corr == 0.0 {
+                break;
+            }
+            *v += corr;
+        }
+    }
 }
 
 /// Value at fractional index `u` of the cubic spline with B-spline coefficients `c` (from
@@ -747,8 +846,8 @@ mod tests {
         let step = 1.0 / 64.0;
         let total = (a.total_revs() / step) as usize + 5; // a few beyond the end: clamped
         let scale = 1000.0;
-        let mut out = vec![0.0; total];
-        a.times_uniform(step, scale, &mut out);
+        let out = a.times_uniform(step, scale, total);
+        assert_eq!(out.len(), total);
         let mut by_times_at = vec![0.0; total];
         a.times_at((0..total).map(|k| k as f64 * step), |i, t| {
             by_times_at[i] = t
@@ -781,6 +880,43 @@ mod tests {
         let c = spline_coefficients(&x);
         for u in [40.25, 77.5, 100.9, 150.01] {
             assert!((spline_eval(&c, u) - p(u)).abs() < 1e-9, "{u}");
+        }
+    }
+
+    #[test]
+    fn segmented_prefilter_equals_the_single_chain() {
+        // Reference: the two recursions of Unser et al. (1993) run as single chains, written
+        // out here; the segmented version must agree to rounding on lengths that split evenly
+        // and unevenly, and stay interpolating.
+        let z = 3f64.sqrt() - 2.0;
+        for n in [SPLIT_MIN, 4 * SPLIT_MIN, 50_001, 65_539] {
+            let x: Vec<f64> = (0..n)
+                .map(|i| (0.37 * i as f64).sin() + ((i * 7919) % 101) as f64 / 50.0 - 1.0)
+                .collect();
+            let mut r = x.clone();
+            let horizon = ((1e-17f64).ln() / z.abs().ln()).ceil() as usize;
+            r[0] = (0..horizon).map(|k| z.powi(k as i32) * x[k]).sum();
+            for k in 1..n {
+                r[k] += z * r[k - 1];
+            }
+            r[n - 1] = z / (z * z - 1.0) * (r[n - 1] + z * r[n - 2]);
+            for k in (0..n - 1).rev() {
+                r[k] = z * (r[k + 1] - r[k]);
+            }
+            let c = spline_coefficients(&x);
+            let scale = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let worst = c
+                .iter()
+                .zip(&r)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(worst <= 1e-14 * scale, "n = {n}: {worst:e} vs {scale}");
+            for i in [0, 1, n / 4 - 1, n / 4, n / 2 + 3, 3 * (n / 4), n - 2, n - 1] {
+                assert!(
+                    (spline_eval(&c, i as f64) - x[i]).abs() < 1e-12,
+                    "n = {n}, i = {i}"
+                );
+            }
         }
     }
 
