@@ -46,12 +46,23 @@ fn prominence(amp: &[f64], k: usize) -> (f64, f64) {
     (amp[k] / med, amp[k] / nbr)
 }
 
-/// The largest SA lines are not all mesh lines on these recordings (on
-/// `helical1_30hz_High_1`, input-side channel, orders 12 and 6 — 1.5 and 0.75 × the second
-/// mesh — are as strong as order 16), so "peaks at order 16" is checked as: order 16 stands far
-/// above the background and above its neighbours, on both 30 Hz recordings at high load;
-/// likewise orders 24 and 48 on the idler shaft. The same physical component seen on two shafts
-/// (input order 16 = idler order 48) must read the same amplitude.
+/// The largest SA lines are not all mesh lines on these recordings: on both 30 Hz high-load
+/// files, input-side channel, orders 12 and 6 are larger than order 16, which is third
+/// (9.1e-4, 9.0e-4, 7.7e-4 V on `helical1_30hz_High_1`). Not a rig or processing error: the
+/// tachometer's gap pattern repeats every 10 pulses (10 pulses per revolution), the mesh lines
+/// fall on exact integer orders 16 and 8, and the idler SA's order 48 reads the input SA's
+/// order 16. Orders 6 and 12 there coincide with a fixed-frequency line family (59.9 Hz and
+/// its harmonics 119.7, 179.6, 359.2, 538.8 Hz: mains, 60 Hz nominal) that the 50 Hz
+/// high-load files show at the same frequencies, where it falls on the non-integer orders 1.2,
+/// 2.4, 3.6, 7.2, 10.8 and averages out; at 29.93 Hz the input shaft turns at half that
+/// frequency (within the 0.25 Hz resolution of a 4 s record), so the family lands on even
+/// orders and averaging cannot remove it. At low load (29.4 Hz) order 6 nearly vanishes
+/// (6.5e-5 V in the plain spectrum) while order 12 stays, at 12.00 × the speed (353.2 Hz): a genuine shaft order of
+/// unknown source (no gear, bearing — ER-10K orders 3.05, 4.95, 1.99, 0.38 — or tachometer
+/// line of the README). So "peaks at order 16" is checked as: order 16 stands far above the
+/// background and above its neighbours, on both 30 Hz recordings at high load; likewise orders
+/// 24 and 48 on the idler shaft. The same physical component seen on two shafts (input order
+/// 16 = idler order 48) must read the same amplitude.
 #[test]
 fn thirty_hz_file_speed_and_mesh_orders() {
     let Some(d) = data_dir() else { return };
@@ -99,6 +110,46 @@ fn thirty_hz_file_speed_and_mesh_orders() {
             "order 48 is no peak: {bg48} {nb48}"
         );
         assert!((bmp[48] / amp[16] - 1.0).abs() < 0.1);
+    }
+}
+
+/// Each accelerometer sees the mesh nearest to it more strongly (README: channel 1 on the
+/// input-shaft side, channel 2 on the output-shaft side; mesh 1 = input pinion / idler gear,
+/// order 16; mesh 2 = idler pinion / output gear, order 8 of the input shaft): on the 30 Hz
+/// high-load files the output-side channel's input-shaft SA peaks at order 8, order 16 is
+/// stronger on the input side and order 8 on the output side. A check of the rig's channel
+/// assignment and of the two meshes' orders.
+#[test]
+fn each_channel_sees_its_nearer_mesh() {
+    let Some(d) = data_dir() else { return };
+    let rig = rig();
+    for f in ["helical1_30hz_High_1.zip", "helical1_30hz_High_2.zip"] {
+        let m = read_measurement(d.join(f), &rig).unwrap();
+        let amp = |channel: &str| {
+            let o = AnalysisOptions {
+                channel: Some(channel.into()),
+                ..opts("input")
+            };
+            analyze(&m, &rig, &o).unwrap().overall.spectrum.amplitudes()
+        };
+        let (a_in, a_out) = (amp("input_side"), amp("output_side"));
+        let top_out = (1..=400)
+            .max_by(|&i, &j| a_out[i].total_cmp(&a_out[j]))
+            .unwrap();
+        eprintln!(
+            "{f}: order 16 input/output side {:.2e}/{:.2e}, order 8 {:.2e}/{:.2e}, output-side \
+             top order {top_out}",
+            a_in[16], a_out[16], a_in[8], a_out[8]
+        );
+        assert_eq!(top_out, 8, "{f}: output-side SA peaks at order {top_out}");
+        assert!(
+            a_in[16] > 1.5 * a_out[16],
+            "{f}: mesh 1 not nearer the input side"
+        );
+        assert!(
+            a_out[8] > 1.5 * a_in[8],
+            "{f}: mesh 2 not nearer the output side"
+        );
     }
 }
 
