@@ -200,6 +200,8 @@ pub struct TabulatedMesh {
     lag_step: f64,
     inv_lag_step: f64,
     inv_du: f64,
+    /// 1 / m_step (0 when m_step = 0).
+    inv_m: f64,
     /// Table intervals per slice lag step (0: the grid is not aligned with the slices — spur,
     /// or slices finer than the tabulation — and each slice is located by its own u).
     m_step: usize,
@@ -225,6 +227,19 @@ pub struct TabulatedMesh {
     period: f64,
     error_coupling: ErrorCoupling,
     has_errors: bool,
+}
+
+/// ⌊x⌋ for finite |x| < 2^62 without a libm call (the hot path runs it several times per pair).
+#[inline]
+fn ffloor(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t > x { t - 1.0 } else { t }
+}
+
+/// ⌈x⌉ for finite |x| < 2^62.
+#[inline]
+fn fceil(x: f64) -> f64 {
+    -ffloor(-x)
 }
 
 fn gcd(a: u64, b: u64) -> u64 {
@@ -430,6 +445,7 @@ impl TabulatedMesh {
             },
             z_m: slices.z_m,
             inv_du: 1.0 / du,
+            inv_m: if m_step > 0 { 1.0 / m_step as f64 } else { 0.0 },
             m_step,
             last,
             k_tab,
@@ -641,10 +657,8 @@ impl TabulatedMesh {
         if hi < 0.0 {
             return (0, 0);
         }
-        let lo = ((a - self.eps_alpha) * self.inv_lag_step - 0.5)
-            .ceil()
-            .max(0.0) as usize;
-        let hi = (hi.floor() as usize + 1).min(ns);
+        let lo = (fceil((a - self.eps_alpha) * self.inv_lag_step - 0.5) as i64).max(0) as usize;
+        let hi = ((ffloor(hi) as i64 + 1) as usize).min(ns);
         (lo.min(hi), hi)
     }
 
@@ -655,8 +669,8 @@ impl TabulatedMesh {
             return;
         }
         let half = 0.5 * self.lag_step;
-        let n_hi = (s - self.lag0 + half).floor() as i64;
-        let n_lo = (s - self.lag0 - self.eps_alpha - self.eps_beta - half).floor() as i64;
+        let n_hi = ffloor(s - self.lag0 + half) as i64;
+        let n_lo = ffloor(s - self.lag0 - self.eps_alpha - self.eps_beta - half) as i64;
         let (zp, zg) = (self.teeth.0 as usize, self.teeth.1 as usize);
         // Tooth indices n mod z, stepped along n without a division per pair.
         let mut tp = n_lo.rem_euclid(zp as i64) as usize;
@@ -697,7 +711,7 @@ impl TabulatedMesh {
             };
             let u0 = d - self.lag0;
             let x0 = u0 * self.inv_du;
-            let i0 = x0.floor() as i64;
+            let i0 = ffloor(x0) as i64;
             f(&PairSpan {
                 n,
                 j0,
@@ -740,20 +754,35 @@ impl TabulatedMesh {
             return (p.j1, p.j1);
         }
         let m = self.m_step as i64;
-        let jb = ((p.i0 / m + 1) as usize).min(p.j1);
+        let jb = ((self.div_m(p.i0) + 1) as usize).min(p.j1);
         let over = p.i0 - (self.last as i64 - 1);
         let ja = if over <= 0 {
             0
         } else {
-            ((over + m - 1) / m) as usize
+            self.div_m(over + m - 1) as usize
         }
         .max(p.j0);
         // Only slices wholly on the path (fraction 1): step/2 ≤ u0 − j step ≤ ε_α − step/2.
-        let full_lo = ((p.u0 - self.eps_alpha) * self.inv_lag_step + 0.5).ceil();
-        let full_hi = (p.u0 * self.inv_lag_step - 0.5).floor() + 1.0;
-        let ja = ja.max(full_lo.max(0.0) as usize);
-        let jb = jb.min(full_hi.max(0.0) as usize);
+        let full_lo = fceil((p.u0 - self.eps_alpha) * self.inv_lag_step + 0.5) as i64;
+        let full_hi = ffloor(p.u0 * self.inv_lag_step - 0.5) as i64 + 1;
+        let ja = ja.max(full_lo.max(0) as usize);
+        let jb = jb.min(full_hi.max(0) as usize);
         if ja >= jb { (p.j1, p.j1) } else { (ja, jb) }
+    }
+
+    /// ⌊i / m_step⌋ for i ≥ 0 (m_step > 0) by a float estimate corrected exactly: an integer
+    /// division per pair was a visible share of the moments' cost.
+    #[inline]
+    fn div_m(&self, i: i64) -> i64 {
+        let m = self.m_step as i64;
+        let mut q = (i as f64 * self.inv_m) as i64;
+        while q * m > i {
+            q -= 1;
+        }
+        while (q + 1) * m <= i {
+            q += 1;
+        }
+        q
     }
 
     /// Table indices (lowest, highest) of the fast range [ja, jb), if not empty.
@@ -976,6 +1005,13 @@ impl TabulatedMesh {
     /// The [`MeshMoments`] at `s` in one pass over the slices in contact (the hot path of the
     /// dynamics: nothing is materialised), with the [`ErrorCoupling`] applied.
     pub fn moments_at(&self, s: f64) -> MeshMoments {
+        if self.m_step > 0
+            && self.lag_step > 0.0
+            && (!self.has_errors || self.error_coupling == ErrorCoupling::Equivalent)
+            && s.is_finite()
+        {
+            return self.moments_aligned(s);
+        }
         let mut a = MeshMoments::default();
         self.for_each_pair(s, |p| {
             a.z_min = a.z_min.min(self.z_m[p.j0]);
@@ -983,9 +1019,18 @@ impl TabulatedMesh {
             self.pair_moments(p, &mut a);
             if let Some(fl) = p.fault {
                 // The damaged tooth: the healthy sums minus the slices whose contact point lies
-                // in a removed cell (the bounds z_min, z_max, e_max stay valid, if wider).
+                // in a removed cell (the bounds z_min, z_max, e_max stay valid, if wider). The
+                // slices' u decrease with j, so one cursor walks the break intervals.
+                let mut cursor = fl.breaks.len();
                 for &j in &fl.damaged {
-                    if j >= p.j0 && j < p.j1 && !fl.present(j, self.u_of(p, j)) {
+                    if j < p.j0 || j >= p.j1 {
+                        continue;
+                    }
+                    let u = self.u_of(p, j);
+                    while cursor > 0 && fl.breaks[cursor - 1] > u {
+                        cursor -= 1;
+                    }
+                    if !fl.present[j * fl.n_intervals + cursor] {
                         let (i, fr) = self.locate(p, j);
                         let k = self.k_at(i, fr) * self.entry_fraction(p, j);
                         a.add(-k, self.z_m[j], p.error(i, fr));
@@ -1001,6 +1046,159 @@ impl TabulatedMesh {
             a.kze = a.kz * e;
             a.e_max = e;
         }
+        a
+    }
+
+    /// [`Self::moments_at`] for the common case (helical, aligned table, equivalent or no
+    /// profile errors) in one tight loop: per pair two roundings locate the slice range, the
+    /// ramp slices at its two ends are summed one by one, the bulk comes from the prefix sums,
+    /// and a damaged tooth subtracts its removed slices.
+    fn moments_aligned(&self, s: f64) -> MeshMoments {
+        let mut a = MeshMoments::default();
+        let ns = self.z_m.len();
+        let m = self.m_step;
+        let last = self.last;
+        let (zp, zg) = (self.teeth.0 as usize, self.teeth.1 as usize);
+        let half = 0.5 * self.lag_step;
+        let base = s - self.lag0;
+        let n_hi = ffloor(base + half) as i64;
+        let n_lo = ffloor(base - self.eps_alpha - self.eps_beta - half) as i64;
+        let mut tp = n_lo.rem_euclid(zp as i64) as usize;
+        let mut tg = n_lo.rem_euclid(zg as i64) as usize;
+        let dz = if ns > 1 {
+            self.z_m[1] - self.z_m[0]
+        } else {
+            0.0
+        };
+        let errors = !self.err_p.is_empty();
+        let mut e_acc = 0.0;
+        for n in n_lo..=n_hi {
+            let (this_p, this_g) = (tp, tg);
+            tp = if tp + 1 == zp { 0 } else { tp + 1 };
+            tg = if tg + 1 == zg { 0 } else { tg + 1 };
+            let u0 = base - n as f64;
+            // Slices touching the path: (u0 − ε_α)/δ − ½ < j < u0/δ + ½; wholly on it one
+            // slice in from each end.
+            let lo_raw = fceil((u0 - self.eps_alpha) * self.inv_lag_step - 0.5) as i64;
+            let hi_raw = ffloor(u0 * self.inv_lag_step + 0.5) as i64 + 1;
+            let j0 = lo_raw.max(0) as usize;
+            let j1 = hi_raw.clamp(0, ns as i64) as usize;
+            if j0 >= j1 {
+                continue;
+            }
+            let fault = self.fault.as_ref().filter(|f| {
+                let t = match f.member {
+                    Member::Pinion => this_p,
+                    Member::Gear => this_g,
+                };
+                t == f.tooth as usize
+            });
+            if fault.is_some_and(|fl| fl.all_removed) {
+                continue;
+            }
+            a.z_min = a.z_min.min(self.z_m[j0]);
+            a.z_max = a.z_max.max(self.z_m[j1 - 1]);
+            let x0 = u0 * self.inv_du;
+            let i0f = ffloor(x0);
+            let fr = x0 - i0f;
+            let i0 = i0f as i64;
+            let (ep, eg): (&[[f64; 2]], &[[f64; 2]]) = if errors {
+                (
+                    &self.err_p[this_p * last..(this_p + 1) * last],
+                    &self.err_g[this_g * last..(this_g + 1) * last],
+                )
+            } else {
+                (&[], &[])
+            };
+            // One slice, with its own table index (clamped at the path's ends) and weight.
+            let single = |a: &mut MeshMoments, e_acc: &mut f64, j: usize, sign: f64| {
+                let i = i0 - (j * m) as i64;
+                let (i, f) = if i < 0 {
+                    (0, 0.0)
+                } else if i as usize >= last {
+                    (last - 1, 1.0)
+                } else {
+                    (i as usize, fr)
+                };
+                let [x, y] = self.k_lin[i];
+                let u = u0 - j as f64 * self.lag_step;
+                let w = (u * self.inv_lag_step + 0.5)
+                    .min((self.eps_alpha - u) * self.inv_lag_step + 0.5)
+                    .clamp(0.0, 1.0);
+                let k = sign * (x + f * y) * w * w * (3.0 - 2.0 * w);
+                let z = self.z_m[j];
+                let kz = k * z;
+                a.k += k;
+                a.kz += kz;
+                a.kzz += kz * z;
+                if errors {
+                    let ([e1, d1], [e2, d2]) = (ep[i], eg[i]);
+                    *e_acc += k * (e1 + e2 + f * (d1 + d2));
+                }
+            };
+            let ja = (lo_raw + 1).max(j0 as i64) as usize;
+            let jb = ((hi_raw - 1).max(ja as i64) as usize).min(j1);
+            // The bulk must have valid table indices; anything else goes slice by slice.
+            let bulk_ok = ja < jb
+                && i0 - ((jb - 1) * m) as i64 >= 0
+                && ((i0 - (ja * m) as i64) as usize) < last;
+            if !bulk_ok {
+                for j in j0..j1 {
+                    single(&mut a, &mut e_acc, j, 1.0);
+                }
+            } else {
+                for j in (j0..ja).chain(jb..j1) {
+                    single(&mut a, &mut e_acc, j, 1.0);
+                }
+                let hi = (i0 - (ja * m) as i64) as usize;
+                let lo = hi - (jb - 1 - ja) * m;
+                let range = |pre: &[[f64; 6]], off: usize| -> [f64; 6] {
+                    let top = pre[off + hi];
+                    if lo >= m {
+                        let bot = pre[off + lo - m];
+                        std::array::from_fn(|c| top[c] - bot[c])
+                    } else {
+                        top
+                    }
+                };
+                let r = range(&self.pre_k, 0);
+                let k = r[0] + fr * r[3];
+                let k1 = r[1] + fr * r[4];
+                let k2 = r[2] + fr * r[5];
+                let zz = self.z_m[ja] + self.div_m(hi as i64) as f64 * dz;
+                a.k += k;
+                a.kz += zz * k - dz * k1;
+                a.kzz += zz * zz * k - 2.0 * zz * dz * k1 + dz * dz * k2;
+                if errors {
+                    let ep = range(&self.pre_ep, this_p * last);
+                    let eg = range(&self.pre_eg, this_g * last);
+                    e_acc += ep[0] + eg[0] + fr * (ep[1] + eg[1]) + fr * fr * (ep[2] + eg[2]);
+                }
+            }
+            if let Some(fl) = fault {
+                let mut cursor = fl.breaks.len();
+                for &j in &fl.damaged {
+                    if j < j0 || j >= j1 {
+                        continue;
+                    }
+                    let u = (u0 - j as f64 * self.lag_step).clamp(0.0, self.eps_alpha);
+                    while cursor > 0 && fl.breaks[cursor - 1] > u {
+                        cursor -= 1;
+                    }
+                    if !fl.present[j * fl.n_intervals + cursor] {
+                        single(&mut a, &mut e_acc, j, -1.0);
+                    }
+                }
+            }
+        }
+        let e = if errors && a.k > 0.0 {
+            e_acc / a.k
+        } else {
+            0.0
+        };
+        a.ke = a.k * e;
+        a.kze = a.kz * e;
+        a.e_max = e;
         a
     }
 
@@ -1064,7 +1262,7 @@ impl TabulatedMesh {
         } else {
             0.0
         };
-        let zz = self.z_m[ja] + (hi / m) as f64 * dz;
+        let zz = self.z_m[ja] + self.div_m(hi as i64) as f64 * dz;
         a.k += k;
         a.kz += zz * k - dz * k1;
         a.kzz += zz * zz * k - 2.0 * zz * dz * k1 + dz * dz * k2;
