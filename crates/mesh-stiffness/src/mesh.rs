@@ -143,6 +143,15 @@ impl FaultLayer {
     }
 }
 
+/// Where one pair sits in the table (the aligned moments' per-slice helper).
+struct SliceAt<'a> {
+    i0: i64,
+    fr: f64,
+    u0: f64,
+    ep: &'a [[f64; 2]],
+    eg: &'a [[f64; 2]],
+}
+
 /// One tooth pair's slices in contact at a mesh position.
 struct PairSpan<'a> {
     n: i64,
@@ -1111,31 +1120,7 @@ impl TabulatedMesh {
                 (&[], &[])
             };
             // One slice, with its own table index (clamped at the path's ends) and weight.
-            let single = |a: &mut MeshMoments, e_acc: &mut f64, j: usize, sign: f64| {
-                let i = i0 - (j * m) as i64;
-                let (i, f) = if i < 0 {
-                    (0, 0.0)
-                } else if i as usize >= last {
-                    (last - 1, 1.0)
-                } else {
-                    (i as usize, fr)
-                };
-                let [x, y] = self.k_lin[i];
-                let u = u0 - j as f64 * self.lag_step;
-                let w = (u * self.inv_lag_step + 0.5)
-                    .min((self.eps_alpha - u) * self.inv_lag_step + 0.5)
-                    .clamp(0.0, 1.0);
-                let k = sign * (x + f * y) * w * w * (3.0 - 2.0 * w);
-                let z = self.z_m[j];
-                let kz = k * z;
-                a.k += k;
-                a.kz += kz;
-                a.kzz += kz * z;
-                if errors {
-                    let ([e1, d1], [e2, d2]) = (ep[i], eg[i]);
-                    *e_acc += k * (e1 + e2 + f * (d1 + d2));
-                }
-            };
+            let at = SliceAt { i0, fr, u0, ep, eg };
             let ja = (lo_raw + 1).max(j0 as i64) as usize;
             let jb = ((hi_raw - 1).max(ja as i64) as usize).min(j1);
             // The bulk must have valid table indices; anything else goes slice by slice.
@@ -1144,11 +1129,11 @@ impl TabulatedMesh {
                 && ((i0 - (ja * m) as i64) as usize) < last;
             if !bulk_ok {
                 for j in j0..j1 {
-                    single(&mut a, &mut e_acc, j, 1.0);
+                    self.one_slice(&at, &mut a, &mut e_acc, j, 1.0);
                 }
             } else {
                 for j in (j0..ja).chain(jb..j1) {
-                    single(&mut a, &mut e_acc, j, 1.0);
+                    self.one_slice(&at, &mut a, &mut e_acc, j, 1.0);
                 }
                 let hi = (i0 - (ja * m) as i64) as usize;
                 let lo = hi - (jb - 1 - ja) * m;
@@ -1186,7 +1171,7 @@ impl TabulatedMesh {
                         cursor -= 1;
                     }
                     if !fl.present[j * fl.n_intervals + cursor] {
-                        single(&mut a, &mut e_acc, j, -1.0);
+                        self.one_slice(&at, &mut a, &mut e_acc, j, -1.0);
                     }
                 }
             }
@@ -1200,6 +1185,43 @@ impl TabulatedMesh {
         a.kze = a.kz * e;
         a.e_max = e;
         a
+    }
+
+    /// Adds slice j of the pair at `at` (its own table index, clamped at the path's ends, and
+    /// its entry weight) with `sign` to the moments and to Σ k e.
+    #[inline(always)]
+    fn one_slice(
+        &self,
+        at: &SliceAt<'_>,
+        a: &mut MeshMoments,
+        e_acc: &mut f64,
+        j: usize,
+        sign: f64,
+    ) {
+        let m = self.m_step;
+        let last = self.last;
+        let i = at.i0 - (j * m) as i64;
+        let (i, f) = if i < 0 {
+            (0, 0.0)
+        } else if i as usize >= last {
+            (last - 1, 1.0)
+        } else {
+            (i as usize, at.fr)
+        };
+        let [x, y] = self.k_lin[i];
+        let u = at.u0 - j as f64 * self.lag_step;
+        let w = (u * self.inv_lag_step + 0.5)
+            .min((self.eps_alpha - u) * self.inv_lag_step + 0.5)
+            .clamp(0.0, 1.0);
+        let k = sign * (x + f * y) * w * w * (3.0 - 2.0 * w);
+        let z = self.z_m[j];
+        let kz = k * z;
+        a.k += k;
+        a.kz += kz;
+        a.kzz += kz * z;
+        if let (Some([e1, d1]), Some([e2, d2])) = (at.ep.get(i), at.eg.get(i)) {
+            *e_acc += k * (e1 + e2 + f * (d1 + d2));
+        }
     }
 
     /// Adds the moments of every slice of pair `p` in contact, as if intact.
