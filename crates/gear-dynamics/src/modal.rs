@@ -82,14 +82,21 @@ pub fn transition(omega: f64, zeta: f64, h: f64) -> [f64; 4] {
 }
 
 /// The response integrals J_m = ∫₀ʰ e^{A(h−τ)} B (τ/h)^m dτ, B = (0, 1), for m = 0..=m_max:
-/// J_m = Σ_k A^k B h^{k+1} m! / (k+m+1)! (Taylor series) when ω h ≤ 1, else the recursion
-/// J_0 = A⁻¹(e^{Ah} − I) B, J_m = A⁻¹ ((m/h) J_{m−1} − B), which is free of cancellation there.
+/// J_m = Σ_k A^k B h^{k+1} m! / (k+m+1)! (Taylor series) for small ω h, else the recursion
+/// J_0 = A⁻¹(e^{Ah} − I) B, J_m = A⁻¹ ((m/h) J_{m−1} − B). The recursion loses about
+/// (ω h)^{−m_max} of the precision to cancellation, so it is used from ω h > 0.05 (m_max ≤ 1),
+/// 0.25 (2) or 0.5 (3): at most ~1e-13 relative, with few Taylor terms below.
 pub fn response_integrals(omega: f64, zeta: f64, h: f64, m_max: usize) -> [[f64; 2]; 4] {
     let mut out = [[0.0; 2]; 4];
     let m_max = m_max.min(3);
     let w2 = omega * omega;
     let c = 2.0 * zeta * omega;
-    if omega * h <= 1.0 {
+    let switch = match m_max {
+        0 | 1 => 0.05,
+        2 => 0.25,
+        _ => 0.5,
+    };
+    if omega * h <= switch {
         // A^k B by repeated multiplication; x = A x with A = [[0, 1], [−ω², −c]].
         for m in 0..=m_max {
             let mut x = [0.0, 1.0];
@@ -165,7 +172,13 @@ impl Coeffs {
     fn new(basis: &Basis, h: f64, order: usize) -> Self {
         let mut e = [[0.0; N]; 4];
         let mut w = [[[0.0; N]; 2]; MAX_ORDER + 1];
-        let lag: Vec<[f64; 4]> = (0..=order).map(|i| lagrange_monomials(order, i)).collect();
+        let lag: [[f64; 4]; MAX_ORDER + 1] = std::array::from_fn(|i| {
+            if i <= order {
+                lagrange_monomials(order, i)
+            } else {
+                [0.0; 4]
+            }
+        });
         for k in 0..N {
             let om = basis.omega[k];
             let t = transition(om, basis.zeta, h);
@@ -173,7 +186,7 @@ impl Coeffs {
                 e[c][k] = *v;
             }
             let j = response_integrals(om, basis.zeta, h, order);
-            for (i, l) in lag.iter().enumerate() {
+            for (i, l) in lag.iter().enumerate().take(order + 1) {
                 for c in 0..2 {
                     w[i][c][k] = (0..=order).map(|m| l[m] * j[m][c]).sum();
                 }
@@ -269,9 +282,13 @@ impl Basis {
 
     /// Physical vector Φ q.
     fn to_physical(&self, q: &[f64; N], out: &mut [f64]) {
-        for (i, o) in out.iter_mut().enumerate().take(N) {
-            *o = (0..N).map(|k| self.phi[k][i] * q[k]).sum();
+        let mut acc = [0.0; N];
+        for (phi, &qk) in self.phi.iter().zip(q) {
+            for (a, p) in acc.iter_mut().zip(phi) {
+                *a += p * qk;
+            }
         }
+        out[..N].copy_from_slice(&acc);
     }
 }
 
@@ -798,22 +815,31 @@ mod tests {
             (8e5, 0.05, 5e-6),
             (8e5, 0.0, 5e-6),
             (1e3, 0.3, 1e-3),
+            // Either side of the branch switches (ω h = 0.05, 0.25, 0.5).
+            (1e4, 0.05, 4e-6),
+            (1e4, 0.05, 6e-6),
+            (1e4, 0.05, 2.4e-5),
+            (1e4, 0.05, 2.6e-5),
+            (1e4, 0.05, 4.9e-5),
+            (1e4, 0.05, 5.1e-5),
         ] {
-            let j = response_integrals(om, z, h, 3);
-            for m in 0..4 {
-                let r = simpson(om, z, h, m as i32);
-                for c in 0..2 {
-                    let scale = r[0].abs().max(r[1].abs() / om).max(1e-300);
-                    let err = if c == 0 {
-                        (j[m][0] - r[0]).abs() / scale
-                    } else {
-                        (j[m][1] - r[1]).abs() / om / scale
-                    };
-                    assert!(
-                        err < 1e-9,
-                        "ω {om} h {h} m {m} c {c}: {:?} vs {r:?} ({err:e})",
-                        j[m]
-                    );
+            for m_max in 1..=3 {
+                let j = response_integrals(om, z, h, m_max);
+                for m in 0..=m_max {
+                    let r = simpson(om, z, h, m as i32);
+                    for c in 0..2 {
+                        let scale = r[0].abs().max(r[1].abs() / om).max(1e-300);
+                        let err = if c == 0 {
+                            (j[m][0] - r[0]).abs() / scale
+                        } else {
+                            (j[m][1] - r[1]).abs() / om / scale
+                        };
+                        assert!(
+                            err < 1e-9,
+                            "ω {om} h {h} m {m} c {c}: {:?} vs {r:?} ({err:e})",
+                            j[m]
+                        );
+                    }
                 }
             }
         }

@@ -238,6 +238,18 @@ pub struct TabulatedMesh {
     has_errors: bool,
 }
 
+/// Σ over the residue chain lo, lo + m, …, hi of a prefix-summed table starting at `off`.
+#[inline(always)]
+fn prefix_range(pre: &[[f64; 6]], off: usize, lo: usize, hi: usize, m: usize) -> [f64; 6] {
+    let top = pre[off + hi];
+    if lo >= m {
+        let bot = pre[off + lo - m];
+        std::array::from_fn(|c| top[c] - bot[c])
+    } else {
+        top
+    }
+}
+
 /// ⌊x⌋ for finite |x| < 2^62 without a libm call (the hot path runs it several times per pair).
 #[inline]
 fn ffloor(x: f64) -> f64 {
@@ -1137,16 +1149,7 @@ impl TabulatedMesh {
                 }
                 let hi = (i0 - (ja * m) as i64) as usize;
                 let lo = hi - (jb - 1 - ja) * m;
-                let range = |pre: &[[f64; 6]], off: usize| -> [f64; 6] {
-                    let top = pre[off + hi];
-                    if lo >= m {
-                        let bot = pre[off + lo - m];
-                        std::array::from_fn(|c| top[c] - bot[c])
-                    } else {
-                        top
-                    }
-                };
-                let r = range(&self.pre_k, 0);
+                let r = prefix_range(&self.pre_k, 0, lo, hi, m);
                 let k = r[0] + fr * r[3];
                 let k1 = r[1] + fr * r[4];
                 let k2 = r[2] + fr * r[5];
@@ -1155,8 +1158,8 @@ impl TabulatedMesh {
                 a.kz += zz * k - dz * k1;
                 a.kzz += zz * zz * k - 2.0 * zz * dz * k1 + dz * dz * k2;
                 if errors {
-                    let ep = range(&self.pre_ep, this_p * last);
-                    let eg = range(&self.pre_eg, this_g * last);
+                    let ep = prefix_range(&self.pre_ep, this_p * last, lo, hi, m);
+                    let eg = prefix_range(&self.pre_eg, this_g * last, lo, hi, m);
                     e_acc += ep[0] + eg[0] + fr * (ep[1] + eg[1]) + fr * fr * (ep[2] + eg[2]);
                 }
             }
