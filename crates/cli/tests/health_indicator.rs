@@ -86,6 +86,39 @@ fn fit_then_score_gives_one_row_per_file_block_and_gear() {
     let idler24 = rows.iter().filter(|r| r["teeth"] == 24).count();
     assert_eq!(idler24, 6);
     assert_eq!(v["localisation"].as_array().unwrap().len(), 1);
+    // Same speed as the training file: no warning.
+    assert_eq!(
+        v["warnings"].as_array().unwrap().len(),
+        0,
+        "{}",
+        v["warnings"]
+    );
+}
+
+#[test]
+fn scoring_at_another_speed_than_the_training_warns_per_shaft() {
+    // Trained at 30 Hz input, scored at 50 Hz: every analysed shaft is outside the ± 5 % band.
+    let dir = tmp("speed");
+    let model = fit(&dir);
+    let file = clip("helical1_50hz_High_1");
+    let (ok, v) = gearlab(&[
+        "score",
+        "--model",
+        model.to_str().unwrap(),
+        file.to_str().unwrap(),
+    ]);
+    assert!(ok, "{v}");
+    let w = v["warnings"].as_array().unwrap();
+    assert_eq!(w.len(), 3, "{w:?}");
+    for shaft in ["input", "idler", "output"] {
+        assert!(
+            w.iter().any(|x| x
+                .as_str()
+                .unwrap()
+                .contains(&format!("shaft {shaft} runs at"))),
+            "{shaft}: {w:?}"
+        );
+    }
 }
 
 #[test]

@@ -340,26 +340,20 @@ fn empty_one_sample_and_too_short_signals_are_errors() {
 }
 
 #[test]
-fn huge_samples_give_finite_output_or_an_error() {
+fn huge_samples_are_refused_naming_file_and_index() {
     let (mut acc, tach) = columns(8);
     acc[500] = 1e300;
     let p = write_text("huge.txt", &acc, &tach);
     let rig = rig_file();
     let out = tmp("out-huge");
     let (ok, v, _) = gearlab(&["analyze", "--rig", s(&rig), s(&p), "--out", s(&out)]);
-    if ok {
-        // Whatever is printed must be finite (JSON cannot even carry inf/NaN: serde_json
-        // writes them as null, so look for nulls among the numbers).
-        let f = &v["files"][0];
-        for k in ["speed_hz", "revolutions"] {
-            assert!(f[k].as_f64().is_some_and(f64::is_finite), "{k}: {f}");
-        }
-        for o in f["top_orders"].as_array().unwrap() {
-            assert!(o["amplitude"].as_f64().is_some_and(f64::is_finite), "{o}");
-        }
-    } else {
-        assert!(v["error"].as_str().unwrap().contains("huge.txt"), "{v}");
-    }
+    // Refused up front (its fourth power overflows the kurtosis), naming file, channel, index.
+    assert!(!ok, "{v}");
+    let e = v["error"].as_str().unwrap();
+    assert!(
+        e.contains("huge.txt") && e.contains("index 500") && e.contains("magnitude limit"),
+        "{e}"
+    );
 }
 
 #[test]

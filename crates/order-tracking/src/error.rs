@@ -156,6 +156,20 @@ pub enum Error {
         /// Its value.
         value: f64,
     },
+    /// A channel holds a sample so large that its powers (RMS, kurtosis, spectra) overflow.
+    #[error(
+        "channel '{channel}': sample {value:e} at index {index} exceeds the magnitude limit {limit:e} (its powers would overflow the RMS, kurtosis and spectra; check the file's units and scaling)"
+    )]
+    SampleTooLarge {
+        /// Channel name.
+        channel: String,
+        /// Index of the first bad sample.
+        index: usize,
+        /// Its value.
+        value: f64,
+        /// The limit, [`MAX_SAMPLE_MAGNITUDE`].
+        limit: f64,
+    },
     /// A named channel is not in the measurement.
     #[error("no channel '{name}' (have: {})", available.join(", "))]
     UnknownChannel {
@@ -282,6 +296,29 @@ impl Error {
 
 /// Result alias of this crate.
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// Largest accepted |sample|: sums of fourth powers (kurtosis) of ten million samples stay
+/// finite (10⁷ · (1e75)⁴ = 1e307 < f64::MAX). Real signals in any unit are far below it.
+pub const MAX_SAMPLE_MAGNITUDE: f64 = 1e75;
+
+/// Index of the first sample with |x| > [`MAX_SAMPLE_MAGNITUDE`] (NaN are not reported here).
+pub fn first_too_large(x: &[f64]) -> Option<usize> {
+    let mut m = [0.0f64; 8];
+    let chunks = x.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (a, v) in m.iter_mut().zip(c) {
+            *a = a.max(v.abs());
+        }
+    }
+    let big = m.iter().any(|a| *a > MAX_SAMPLE_MAGNITUDE)
+        || rest.iter().any(|v| v.abs() > MAX_SAMPLE_MAGNITUDE);
+    if big {
+        x.iter().position(|v| v.abs() > MAX_SAMPLE_MAGNITUDE)
+    } else {
+        None
+    }
+}
 
 /// Returns an error naming the first non-finite sample of `x`, if any.
 pub fn check_finite(x: &[f64]) -> Result<()> {

@@ -223,6 +223,18 @@ fn bad_input_is_a_clear_typed_error_naming_file_and_problem() {
     );
     assert!(e.to_string().contains("short.txt"), "{e}");
 
+    // a finite sample whose square overflows (1e300): refused up front, naming it
+    let (mut acc, tach) = columns(5.0);
+    acc[123] = -1e300;
+    let p = tmp("huge.txt");
+    write_text(&p, &acc, &tach);
+    let e = err_of(&p, &rig);
+    assert!(
+        matches!(e.root(), Error::SampleTooLarge { index: 123, .. }),
+        "{e}"
+    );
+    assert!(e.to_string().contains("huge.txt"), "{e}");
+
     // non-finite sample
     let (mut acc, tach) = columns(5.0);
     acc[77] = f64::NAN;

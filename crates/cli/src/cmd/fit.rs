@@ -83,6 +83,10 @@ pub struct ShaftSetup {
     pub bandwidth_orders: u32,
     /// Teeth of the gears on the shaft.
     pub gear_teeth: Vec<u32>,
+    /// Lowest and highest mean speed of the shaft over the healthy training files, rev/s
+    /// (absent in models written before it was recorded).
+    #[serde(default)]
+    pub training_speed_hz: Option<[f64; 2]>,
 }
 
 /// What `fit` records in the model file besides the models.
@@ -270,6 +274,9 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
                 samples_per_rev,
                 bandwidth_orders: bw,
                 gear_teeth: teeth,
+                training_speed_hz: per_file.iter().map(|s| s.speed_hz).fold(None, |r, v| {
+                    Some(r.map_or([v, v], |[lo, hi]: [f64; 2]| [lo.min(v), hi.max(v)]))
+                }),
             },
         );
     }

@@ -10,7 +10,7 @@ use health_indicator::{Features, ModelSet};
 use serde_json::json;
 
 use crate::cmd::Ctx;
-use crate::cmd::fit::{Provenance, block_features, gear_ref, load_rig, shaft_blocks};
+use crate::cmd::fit::{Provenance, ShaftBlocks, block_features, gear_ref, load_rig, shaft_blocks};
 use crate::output::Report;
 
 /// Arguments of `gearlab score`.
@@ -39,6 +39,25 @@ fn shown(f: &Features, all: bool) -> BTreeMap<String, f64> {
         .collect()
 }
 
+/// Relative margin around the training speeds within which a file's speed raises no warning.
+pub const SPEED_MARGIN: f64 = 0.05;
+
+/// A warning when the file's shaft speed lies outside the training speeds (± [`SPEED_MARGIN`]):
+/// the features are in orders, but the spectral content and the noise floor of a gearbox change
+/// with speed, so σ against a calibration made at another speed is not a health statement.
+fn speed_warning(sb: &ShaftBlocks, shaft: &str, training: Option<[f64; 2]>) -> Option<String> {
+    let [lo, hi] = training?;
+    let v = sb.speed_hz;
+    (v < lo * (1.0 - SPEED_MARGIN) || v > hi * (1.0 + SPEED_MARGIN)).then(|| {
+        format!(
+            "{}: shaft {shaft} runs at {v:.3} Hz, outside the training speeds {lo:.3}..{hi:.3} Hz \
+             (± {:.0} %); its σ values compare against a calibration made at another speed",
+            sb.file,
+            SPEED_MARGIN * 100.0
+        )
+    })
+}
+
 /// Runs the subcommand.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     let set = ModelSet::load(&args.model)?;
@@ -56,6 +75,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     let mut text =
         String::from("file                           block shaft    gear   trad σ    sens σ\n");
     let mut per_file_gear: BTreeMap<(String, String), Vec<f64>> = BTreeMap::new();
+    let mut warnings = Vec::new();
     for file in &args.files {
         for (shaft, setup) in &prov.shafts {
             if !ctx.json {
@@ -69,6 +89,12 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
                 prov.revs_per_block,
                 Some(setup.samples_per_rev),
             )?;
+            if let Some(w) = speed_warning(&sb, shaft, setup.training_speed_hz) {
+                if !ctx.json {
+                    eprintln!("score: warning: {w}");
+                }
+                warnings.push(w);
+            }
             let teeth = rig
                 .shafts
                 .get(shaft)
@@ -157,7 +183,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         }
     }
     Ok(Report::new(
-        json!({ "results": rows, "localisation": localisation }),
+        json!({ "results": rows, "localisation": localisation, "warnings": warnings }),
         text,
     ))
 }

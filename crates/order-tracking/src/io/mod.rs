@@ -106,6 +106,15 @@ impl Measurement {
                 }
                 .in_file(f));
             }
+            if let Some(index) = crate::error::first_too_large(&c.data) {
+                return Err(Error::SampleTooLarge {
+                    channel: c.name.clone(),
+                    index,
+                    value: c.data[index],
+                    limit: crate::error::MAX_SAMPLE_MAGNITUDE,
+                }
+                .in_file(f));
+            }
         }
         Ok(())
     }
