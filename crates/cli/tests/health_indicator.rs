@@ -57,17 +57,21 @@ fn fit(dir: &Path) -> PathBuf {
     model
 }
 
+fn score(model: &Path, file: &Path) -> (bool, serde_json::Value) {
+    gearlab(&[
+        "score",
+        "--model",
+        model.to_str().unwrap(),
+        file.to_str().unwrap(),
+    ])
+}
+
 #[test]
 fn fit_then_score_gives_one_row_per_file_block_and_gear() {
     let dir = tmp("score");
     let model = fit(&dir);
     let file = clip("helical2_30hz_High_1");
-    let (ok, v) = gearlab(&[
-        "score",
-        "--model",
-        model.to_str().unwrap(),
-        file.to_str().unwrap(),
-    ]);
+    let (ok, v) = score(&model, &file);
     assert!(ok, "{v}");
     let rows = v["results"].as_array().unwrap();
     let mut gears = std::collections::BTreeSet::new();
@@ -101,12 +105,7 @@ fn scoring_at_another_speed_than_the_training_warns_per_shaft() {
     let dir = tmp("speed");
     let model = fit(&dir);
     let file = clip("helical1_50hz_High_1");
-    let (ok, v) = gearlab(&[
-        "score",
-        "--model",
-        model.to_str().unwrap(),
-        file.to_str().unwrap(),
-    ]);
+    let (ok, v) = score(&model, &file);
     assert!(ok, "{v}");
     let w = v["warnings"].as_array().unwrap();
     assert_eq!(w.len(), 3, "{w:?}");

@@ -560,10 +560,11 @@ impl Cuts {
                 return None;
             }
             let s1 = self.s_done.max(s_a) + 8.0;
-            let mut ds = mesh.discontinuities(self.s_done.max(s_a), s1);
-            ds.retain(|x| x.is_finite());
-            ds.sort_by(f64::total_cmp);
-            self.pending.extend(ds);
+            self.pending.extend(crate::solve::sorted_discontinuities(
+                mesh,
+                self.s_done.max(s_a),
+                s1,
+            ));
             self.s_done = s1;
         }
     }

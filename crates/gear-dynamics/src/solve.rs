@@ -276,16 +276,21 @@ impl Stops<'_, '_> {
                 return self.t_end;
             }
             let s1 = (self.s_done + self.chunk).min(s_end);
-            let mut ds = self.rhs.mesh.discontinuities(self.s_done, s1);
-            ds.retain(|s| s.is_finite());
-            ds.sort_by(f64::total_cmp);
-            self.pending = ds
+            self.pending = sorted_discontinuities(self.rhs.mesh, self.s_done, s1)
                 .into_iter()
                 .map(|s| self.rhs.time_of_mesh_position(s))
                 .collect();
             self.s_done = s1;
         }
     }
+}
+
+/// The mesh's discontinuities in [s0, s1), finite and ascending.
+pub(crate) fn sorted_discontinuities(mesh: &dyn MeshModel, s0: f64, s1: f64) -> Vec<f64> {
+    let mut ds = mesh.discontinuities(s0, s1);
+    ds.retain(|s| s.is_finite());
+    ds.sort_by(f64::total_cmp);
+    ds
 }
 
 /// Integrates from `y0` at t = 0 and calls `obs` at every sample time of `grid`.

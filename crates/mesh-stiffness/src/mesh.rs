@@ -660,6 +660,19 @@ impl TabulatedMesh {
         (n.rem_euclid(i64::from(z)) == i64::from(f.tooth)).then_some(f)
     }
 
+    /// The fault layer when the pair of pinion tooth `tp` and gear tooth `tg` carries the
+    /// damaged tooth.
+    #[inline]
+    fn fault_of(&self, tp: usize, tg: usize) -> Option<&FaultLayer> {
+        self.fault.as_ref().filter(|f| {
+            let t = match f.member {
+                Member::Pinion => tp,
+                Member::Gear => tg,
+            };
+            t == f.tooth as usize
+        })
+    }
+
     /// The range of slices j of pair `n` in contact at `s` (empty when none).
     #[inline]
     fn slice_range(&self, d: f64) -> (usize, usize) {
@@ -712,13 +725,7 @@ impl TabulatedMesh {
             if j0 >= j1 {
                 continue;
             }
-            let fault = self.fault.as_ref().filter(|f| {
-                let t = match f.member {
-                    Member::Pinion => this_p,
-                    Member::Gear => this_g,
-                };
-                t == f.tooth as usize
-            });
+            let fault = self.fault_of(this_p, this_g);
             if fault.is_some_and(|fl| fl.all_removed) {
                 continue;
             }
@@ -1107,13 +1114,7 @@ impl TabulatedMesh {
             if j0 >= j1 {
                 continue;
             }
-            let fault = self.fault.as_ref().filter(|f| {
-                let t = match f.member {
-                    Member::Pinion => this_p,
-                    Member::Gear => this_g,
-                };
-                t == f.tooth as usize
-            });
+            let fault = self.fault_of(this_p, this_g);
             if fault.is_some_and(|fl| fl.all_removed) {
                 continue;
             }

@@ -397,13 +397,18 @@ fn helical_gms_has_no_slice_staircase_but_spur_keeps_its_real_steps() {
     let m = TabulatedMesh::healthy(&pair, &ideal()).unwrap();
     let mean = m.mean_stiffness();
     let slice_step = mean / (m.total_contact_ratio() * m.n_slices() as f64);
-    let mut worst = 0.0_f64;
-    let mut prev = m.stiffness(0.0);
-    for i in 1..=200_000 {
-        let k = m.stiffness(i as f64 * 1e-5);
-        worst = worst.max((k - prev).abs());
-        prev = k;
-    }
+    // Largest change of the GMS between samples 1e-5 cycles apart over two cycles.
+    let largest_step = |mesh: &TabulatedMesh| {
+        let mut worst = 0.0_f64;
+        let mut prev = mesh.stiffness(0.0);
+        for i in 1..=200_000 {
+            let k = mesh.stiffness(i as f64 * 1e-5);
+            worst = worst.max((k - prev).abs());
+            prev = k;
+        }
+        worst
+    };
+    let worst = largest_step(&m);
     println!("largest change between samples {worst:.3e} N/m, one slice {slice_step:.3e} N/m");
     assert!(
         worst < 0.01 * slice_step,
@@ -413,12 +418,6 @@ fn helical_gms_has_no_slice_staircase_but_spur_keeps_its_real_steps() {
     let mut spur_params = GearPairParams::paper_rig();
     spur_params.helix_angle_deg = 0.0;
     let spur = TabulatedMesh::healthy(&spur_params.check().unwrap(), &ideal()).unwrap();
-    let mut big = 0.0_f64;
-    let mut prev = spur.stiffness(0.0);
-    for i in 1..=200_000 {
-        let k = spur.stiffness(i as f64 * 1e-5);
-        big = big.max((k - prev).abs());
-        prev = k;
-    }
+    let big = largest_step(&spur);
     assert!(big > 0.2 * spur.mean_stiffness(), "spur step {big}");
 }
