@@ -211,6 +211,8 @@ pub struct TabulatedMesh {
     inv_du: f64,
     /// 1 / m_step (0 when m_step = 0).
     inv_m: f64,
+    /// Σ z_j and Σ z_j² over all slices (a spur pair touches with every slice at once).
+    z_sums: [f64; 2],
     /// Table intervals per slice lag step (0: the grid is not aligned with the slices — spur,
     /// or slices finer than the tabulation — and each slice is located by its own u).
     m_step: usize,
@@ -406,6 +408,10 @@ impl TabulatedMesh {
             }
         }
         let has_errors = errors.is_some();
+        let z_sums = [
+            slices.z_m.iter().sum(),
+            slices.z_m.iter().map(|z| z * z).sum(),
+        ];
         let (pre_k, pre_ep, pre_eg) = if m_step > 0 {
             let m = m_step;
             let chain = |vals: &mut Vec<[f64; 6]>, base: usize| {
@@ -467,6 +473,7 @@ impl TabulatedMesh {
             z_m: slices.z_m,
             inv_du: 1.0 / du,
             inv_m: if m_step > 0 { 1.0 / m_step as f64 } else { 0.0 },
+            z_sums,
             m_step,
             last,
             k_tab,
@@ -1231,6 +1238,22 @@ impl TabulatedMesh {
     /// Adds the moments of every slice of pair `p` in contact, as if intact.
     #[inline]
     fn pair_moments(&self, p: &PairSpan<'_>, a: &mut MeshMoments) {
+        if self.lag_step <= 0.0 && p.j0 == 0 && p.j1 == self.z_m.len() {
+            // No lag: every slice of the pair at the same roll position, so one stiffness and
+            // one error for all of them (either coupling).
+            let (i, fr) = self.locate(p, 0);
+            let k = self.k_at(i, fr);
+            let e = p.error(i, fr);
+            let n = self.z_m.len() as f64;
+            let [sz, szz] = self.z_sums;
+            a.k += n * k;
+            a.kz += k * sz;
+            a.kzz += k * szz;
+            a.ke += n * k * e;
+            a.kze += k * sz * e;
+            a.e_max = a.e_max.max(e);
+            return;
+        }
         let (ja, jb) = self.fast_range(p);
         for j in (p.j0..ja).chain(jb.max(ja)..p.j1) {
             let (i, fr) = self.locate(p, j);
