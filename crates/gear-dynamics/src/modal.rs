@@ -29,11 +29,19 @@
 //! exactly), and the only approximation is the interpolation of g, whose error is O(h^{p+1}).
 //! The value at t_{n+1} depends on the unknown g(t_{n+1}) only through the deflections
 //! d = (d0, d1), so each step solves a 2 × 2 piecewise-linear system d = d_pred + S g(d) by
-//! semi-smooth Newton iteration (exact in one iteration while no slice opens or closes).
+//! semi-smooth Newton iteration. While every slice is closed (the usual case) the system is
+//! linear and needs only the mesh's one-pass [`MeshMoments`]; the slice contacts are fetched only
+//! when the moments' bounds cannot prove that.
 //!
-//! The steps are aligned with the samples (each sample interval in `ceil(dt / modal_step_s)`
-//! equal steps) and, with `stop_at_discontinuities`, split at the mesh model's stiffness jumps
-//! (order 1 on the two pieces, the history restarts after the jump).
+//! The steps are aligned with the samples: each sample interval is cut into equal steps of at
+//! most `modal_step_s` and [`MAX_PHASE_PER_STEP`] / ω_max. With `stop_at_discontinuities` a step
+//! is split at the mesh model's stiffness jumps (order 1 on the two pieces, the history restarts
+//! after the jump).
+//!
+//! Checks (tests/convergence.rs, tests/simulate.rs): free decay equals the closed-form modal
+//! solution to 1e-9; on the paper's rig halving the step changes the first 30 GM harmonics by
+//! < 0.6 % and tsit45 at rtol 1e-7 agrees within 0.4 % on every harmonic above 1 % of the
+//! largest; benchmark `simulate`: ~13× (healthy) and ~11.5× (BT3) faster than real time.
 
 use mesh_stiffness::{MeshMoments, SliceContact};
 

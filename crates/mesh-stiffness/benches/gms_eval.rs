@@ -1,5 +1,5 @@
-//! `gms_eval`: one mesh evaluation (contacts / stiffness) of the paper's helical rig with 60
-//! slices, and the tabulation of a mesh. Targets (issue 3): evaluation < 0.5 µs, tabulation
+//! `gms_eval`: one mesh evaluation (contacts / stiffness / the one-pass moments the dynamics
+//! uses) of the paper's helical rig with 60 slices (BT3), and the tabulation of a mesh. Targets (issue 3): evaluation < 0.5 µs, tabulation
 //! < 20 ms.
 
 #![allow(clippy::expect_used)]
@@ -37,6 +37,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             i = (i + 1) & 1023;
             black_box(mesh.stiffness(black_box(positions[i])))
+        })
+    });
+    let mut i = 0usize;
+    g.bench_function("moments_60_slices", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            black_box(mesh.moments(black_box(positions[i])))
         })
     });
     g.bench_function("tabulate_pem_60_slices", |b| {
