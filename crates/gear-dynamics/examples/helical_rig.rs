@@ -1,7 +1,8 @@
 //! Simulates the paper's helical rig (18/35, β = 21.5°, 60 slices) at 45 rps, healthy and with
-//! the BT3 fault, and prints the run time and the first gearmesh harmonics.
+//! the BT3 fault, with the default modal integrator, and prints the run time and the first
+//! gearmesh harmonics.
 //!
-//! `cargo run --release -p gear-dynamics --example helical_rig [seconds]`
+//! `cargo run --release -p gear-dynamics --example helical_rig [seconds] [modal_step_s]`
 
 use std::time::Instant;
 
@@ -15,12 +16,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let geom = PairGeometry::from_pair(&pair)?;
     let stiffness = StiffnessParams::default();
     let catalogue = FaultCatalogue::embedded()?;
-    let rtol: f64 = std::env::args().nth(2).map_or(Ok(1e-5), |s| s.parse())?;
-    let atol: f64 = std::env::args().nth(3).map_or(Ok(1e-11), |s| s.parse())?;
+    let step: f64 = std::env::args()
+        .nth(2)
+        .map_or(Ok(SimulationParams::default().modal_step_s), |s| s.parse())?;
     let sim = SimulationParams {
         duration_s: seconds,
-        relative_tolerance: rtol,
-        absolute_tolerance: atol,
+        modal_step_s: step,
         ..SimulationParams::default()
     };
     let fg = sim.speed_rps * f64::from(geom.teeth_pinion) / f64::from(geom.teeth_gear);
@@ -28,7 +29,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let fault = catalogue.get(state).ok_or("unknown state")?;
         let mesh = TabulatedMesh::new(&pair, &stiffness, fault)?;
         let model = Model::new(&DynamicsParams::default(), geom, &mesh)?;
-        // Cost of the mesh seam alone (the dominant part of a right-hand side).
+        // Cost of the mesh seam alone: the slice contacts, and the one-pass moments the modal
+        // integrator evaluates once per step.
         let mut buf = Vec::new();
         let n = 200_000;
         let tc = Instant::now();
@@ -37,6 +39,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             mesh.contacts(i as f64 * 0.001_37, &mut buf);
             acc += buf.len();
         }
+        let contacts_ns = tc.elapsed().as_secs_f64() / n as f64 * 1e9;
+        let tm = Instant::now();
+        let mut k = 0.0;
+        for i in 0..n {
+            k += mesh.moments(i as f64 * 0.001_37).map_or(0.0, |m| m.k);
+        }
+        let moments_ns = tm.elapsed().as_secs_f64() / n as f64 * 1e9;
         // Range of the slice profile-error separations over one full error period.
         let (mut emin, mut emax) = (f64::INFINITY, f64::NEG_INFINITY);
         let period = mesh.period_cycles();
@@ -54,9 +63,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             model.nominal_mesh_force(sim.load_nm) / model.mesh_average.k0 * 1e6
         );
         println!(
-            "  mesh.contacts: {:.0} ns per call, {:.1} slices in contact on average",
-            tc.elapsed().as_secs_f64() / n as f64 * 1e9,
-            acc as f64 / n as f64
+            "  mesh.contacts: {contacts_ns:.0} ns per call, {:.1} slices in contact on average; \
+             mesh.moments: {moments_ns:.0} ns (mean GMS {:.4e} N/m)",
+            acc as f64 / n as f64,
+            k / n as f64
         );
         let t0 = Instant::now();
         let info = RunInfo {
