@@ -301,23 +301,45 @@ pub type Result<T> = std::result::Result<T, Error>;
 /// finite (10⁷ · (1e75)⁴ = 1e307 < f64::MAX). Real signals in any unit are far below it.
 pub const MAX_SAMPLE_MAGNITUDE: f64 = 1e75;
 
-/// Index of the first sample with |x| > [`MAX_SAMPLE_MAGNITUDE`] (NaN are not reported here).
-pub fn first_too_large(x: &[f64]) -> Option<usize> {
+/// What [`first_bad_sample`] found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BadSample {
+    /// A NaN or infinity at this index.
+    NonFinite(usize),
+    /// A sample with |x| > [`MAX_SAMPLE_MAGNITUDE`] at this index.
+    TooLarge(usize),
+}
+
+/// The first non-finite or too large sample of `x`, in one vectorised pass (the common clean
+/// case reads the data once).
+pub fn first_bad_sample(x: &[f64]) -> Option<BadSample> {
+    let mut nan = [0.0f64; 8];
     let mut m = [0.0f64; 8];
     let chunks = x.chunks_exact(8);
     let rest = chunks.remainder();
     for c in chunks {
-        for (a, v) in m.iter_mut().zip(c) {
+        for ((n, a), v) in nan.iter_mut().zip(m.iter_mut()).zip(c) {
+            *n += v * 0.0;
             *a = a.max(v.abs());
         }
     }
-    let big = m.iter().any(|a| *a > MAX_SAMPLE_MAGNITUDE)
-        || rest.iter().any(|v| v.abs() > MAX_SAMPLE_MAGNITUDE);
-    if big {
-        x.iter().position(|v| v.abs() > MAX_SAMPLE_MAGNITUDE)
-    } else {
-        None
+    let clean = nan.iter().all(|a| *a == 0.0)
+        && m.iter().all(|a| *a <= MAX_SAMPLE_MAGNITUDE)
+        && rest
+            .iter()
+            .all(|v| v.is_finite() && v.abs() <= MAX_SAMPLE_MAGNITUDE);
+    if clean {
+        return None;
     }
+    x.iter().enumerate().find_map(|(i, v)| {
+        if !v.is_finite() {
+            Some(BadSample::NonFinite(i))
+        } else if v.abs() > MAX_SAMPLE_MAGNITUDE {
+            Some(BadSample::TooLarge(i))
+        } else {
+            None
+        }
+    })
 }
 
 /// Returns an error naming the first non-finite sample of `x`, if any.
@@ -347,6 +369,26 @@ pub fn check_finite(x: &[f64]) -> Result<()> {
 mod tests {
     use super::*;
     use crate::tacho::{PulseProblem, PulseProblemKind};
+
+    #[test]
+    fn first_bad_sample_finds_the_first_in_body_and_remainder() {
+        let clean: Vec<f64> = (0..21).map(|i| (i as f64).sin() * 1e3).collect();
+        assert_eq!(first_bad_sample(&clean), None);
+        for (at, v, want) in [
+            (3, f64::NAN, BadSample::NonFinite(3)),
+            (19, f64::INFINITY, BadSample::NonFinite(19)),
+            (9, -2e75, BadSample::TooLarge(9)),
+            (20, 1e300, BadSample::TooLarge(20)),
+        ] {
+            let mut x = clean.clone();
+            x[at] = v;
+            assert_eq!(first_bad_sample(&x), Some(want));
+        }
+        // The limit itself is accepted.
+        let mut x = clean.clone();
+        x[5] = MAX_SAMPLE_MAGNITUDE;
+        assert_eq!(first_bad_sample(&x), None);
+    }
 
     #[test]
     fn many_pulse_problems_are_summarised_but_all_kept() {

@@ -98,22 +98,25 @@ impl Measurement {
                     ),
                 });
             }
-            if let Err(Error::NonFinite { index, .. }) = crate::error::check_finite(&c.data) {
-                return Err(Error::NonFiniteChannel {
-                    channel: c.name.clone(),
-                    index,
-                    value: c.data[index],
+            match crate::error::first_bad_sample(&c.data) {
+                Some(crate::error::BadSample::NonFinite(index)) => {
+                    return Err(Error::NonFiniteChannel {
+                        channel: c.name.clone(),
+                        index,
+                        value: c.data[index],
+                    }
+                    .in_file(f));
                 }
-                .in_file(f));
-            }
-            if let Some(index) = crate::error::first_too_large(&c.data) {
-                return Err(Error::SampleTooLarge {
-                    channel: c.name.clone(),
-                    index,
-                    value: c.data[index],
-                    limit: crate::error::MAX_SAMPLE_MAGNITUDE,
+                Some(crate::error::BadSample::TooLarge(index)) => {
+                    return Err(Error::SampleTooLarge {
+                        channel: c.name.clone(),
+                        index,
+                        value: c.data[index],
+                        limit: crate::error::MAX_SAMPLE_MAGNITUDE,
+                    }
+                    .in_file(f));
                 }
-                .in_file(f));
+                None => {}
             }
         }
         Ok(())
