@@ -300,46 +300,17 @@ impl Basis {
     }
 }
 
-/// Sums of the active slices at deflections d: Σk, Σkz, Σkz², Σke, Σkze.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-struct Sums {
-    k: f64,
-    kz: f64,
-    kzz: f64,
-    ke: f64,
-    kze: f64,
-    gms: f64,
-}
-
-impl Sums {
-    /// Every slice active.
-    fn all(m: &MeshMoments) -> Self {
-        Self {
-            k: m.k,
-            kz: m.kz,
-            kzz: m.kzz,
-            ke: m.ke,
-            kze: m.kze,
-            gms: m.k,
-        }
-    }
-}
-
-fn sums(buf: &[SliceContact], d: [f64; 2], unilateral: bool) -> Sums {
-    let mut s = Sums::default();
+/// The moments of the slices active (closed) at deflections d, and the GMS of all of them.
+fn active_moments(buf: &[SliceContact], d: [f64; 2], unilateral: bool) -> (MeshMoments, f64) {
+    let mut m = MeshMoments::default();
+    let mut gms = 0.0;
     for c in buf {
-        s.gms += c.stiffness_n_per_m;
+        gms += c.stiffness_n_per_m;
         if !unilateral || d[0] + c.z_m * d[1] - c.error_m > 0.0 {
-            let k = c.stiffness_n_per_m;
-            let kz = k * c.z_m;
-            s.k += k;
-            s.kz += kz;
-            s.kzz += kz * c.z_m;
-            s.ke += k * c.error_m;
-            s.kze += kz * c.error_m;
+            m.add(c.stiffness_n_per_m, c.z_m, c.error_m);
         }
     }
-    s
+    (m, gms)
 }
 
 /// The mesh evaluated at one node: the departure g, the total normal force and the GMS.
@@ -370,18 +341,54 @@ impl Solver<'_, '_> {
         std::array::from_fn(|k| -b.b0[k] * g[0] - b.b1[k] * g[1] - b.c[k] * a)
     }
 
-    fn mesh_departure(&self, sm: &Sums, d: [f64; 2]) -> MeshAt {
+    /// The mesh force and its departure g from the averaged mesh at deflections `d`, with the
+    /// moments `m` of the active slices (`gms`: the stiffness of all slices in contact).
+    fn mesh_departure(&self, m: &MeshMoments, gms: f64, d: [f64; 2]) -> MeshAt {
         let [k0, k1, k2] = self.kbar;
-        let f0 = sm.k * d[0] + sm.kz * d[1] - sm.ke;
-        let f1 = sm.kz * d[0] + sm.kzz * d[1] - sm.kze;
+        let f0 = m.k * d[0] + m.kz * d[1] - m.ke;
+        let f1 = m.kz * d[0] + m.kzz * d[1] - m.kze;
         MeshAt {
             g: [
                 f0 - k0 * d[0] - k1 * d[1] + self.ebar[0],
                 f1 - k1 * d[0] - k2 * d[1] + self.ebar[1],
             ],
             force: f0,
-            gms: sm.gms,
+            gms,
         }
+    }
+
+    /// The solution of d = dp + S g(d) while the active slices are those of `m`: g is then
+    /// linear, g = ΔK d + c, so (I − S ΔK) d = dp + S c (None when singular).
+    fn linear_solution(
+        &self,
+        m: &MeshMoments,
+        dp: [f64; 2],
+        sm: &[[f64; 2]; 2],
+    ) -> Option<[f64; 2]> {
+        let [k0, k1, k2] = self.kbar;
+        let dk = [[m.k - k0, m.kz - k1], [m.kz - k1, m.kzz - k2]];
+        let c = [self.ebar[0] - m.ke, self.ebar[1] - m.kze];
+        let a = [
+            [
+                1.0 - sm[0][0] * dk[0][0] - sm[0][1] * dk[1][0],
+                -sm[0][0] * dk[0][1] - sm[0][1] * dk[1][1],
+            ],
+            [
+                -sm[1][0] * dk[0][0] - sm[1][1] * dk[1][0],
+                1.0 - sm[1][0] * dk[0][1] - sm[1][1] * dk[1][1],
+            ],
+        ];
+        let r = [
+            dp[0] + sm[0][0] * c[0] + sm[0][1] * c[1],
+            dp[1] + sm[1][0] * c[0] + sm[1][1] * c[1],
+        ];
+        let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+        (det.is_finite() && det.abs() > 1e-300).then(|| {
+            [
+                (a[1][1] * r[0] - a[0][1] * r[1]) / det,
+                (-a[1][0] * r[0] + a[0][0] * r[1]) / det,
+            ]
+        })
     }
 
     fn load_contacts(&mut self, s: f64) {
@@ -406,13 +413,13 @@ impl Solver<'_, '_> {
     fn mesh_at(&mut self, s: f64, d: [f64; 2]) -> MeshAt {
         let (m, loaded) = self.moments(s);
         if !self.rhs.unilateral || m.all_closed(d[0], d[1]) {
-            return self.mesh_departure(&Sums::all(&m), d);
+            return self.mesh_departure(&m, m.k, d);
         }
         if !loaded {
             self.load_contacts(s);
         }
-        let sm = sums(&self.buf, d, self.rhs.unilateral);
-        self.mesh_departure(&sm, d)
+        let (am, gms) = active_moments(&self.buf, d, self.rhs.unilateral);
+        self.mesh_departure(&am, gms, d)
     }
 
     /// Solves d = dp + S g(d) at mesh position `s` (time `t`): linear while every slice is
@@ -426,47 +433,24 @@ impl Solver<'_, '_> {
         t: f64,
     ) -> Result<([f64; 2], MeshAt)> {
         let (m, loaded) = self.moments(s);
-        let [k0, k1, k2] = self.kbar;
-        // (I − S ΔK) d = dp + S c, with g = ΔK d + c.
-        let dk = [[m.k - k0, m.kz - k1], [m.kz - k1, m.kzz - k2]];
-        let c = [self.ebar[0] - m.ke, self.ebar[1] - m.kze];
-        let a = [
-            [
-                1.0 - sm[0][0] * dk[0][0] - sm[0][1] * dk[1][0],
-                -sm[0][0] * dk[0][1] - sm[0][1] * dk[1][1],
-            ],
-            [
-                -sm[1][0] * dk[0][0] - sm[1][1] * dk[1][0],
-                1.0 - sm[1][0] * dk[0][1] - sm[1][1] * dk[1][1],
-            ],
-        ];
-        let r = [
-            dp[0] + sm[0][0] * c[0] + sm[0][1] * c[1],
-            dp[1] + sm[1][0] * c[0] + sm[1][1] * c[1],
-        ];
-        let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
-        let d = [
-            (a[1][1] * r[0] - a[0][1] * r[1]) / det,
-            (-a[1][0] * r[0] + a[0][0] * r[1]) / det,
-        ];
-        if (!self.rhs.unilateral || m.all_closed(d[0], d[1]))
-            && det.is_finite()
-            && det.abs() > 1e-300
+        let closed = self.linear_solution(&m, dp, sm);
+        if let Some(d) = closed
+            && (!self.rhs.unilateral || m.all_closed(d[0], d[1]))
         {
-            return Ok((d, self.mesh_departure(&Sums::all(&m), d)));
+            return Ok((d, self.mesh_departure(&m, m.k, d)));
         }
         if !loaded {
             self.load_contacts(s);
         }
-        let guess = if d.iter().all(|x| x.is_finite()) {
-            d
-        } else {
-            dp
-        };
+        let guess = closed
+            .filter(|d| d.iter().all(|x| x.is_finite()))
+            .unwrap_or(dp);
         self.solve(dp, sm, guess, t)
     }
 
-    /// Solves d = dp + S g(d) on the contacts in the buffer, from the guess `d`.
+    /// Solves d = dp + S g(d) on the contacts in the buffer, from the guess `d`: the
+    /// semi-smooth Newton iteration of this piecewise-linear system, i.e. the linear solution
+    /// for the active set at d, until the active set no longer changes.
     fn solve(
         &mut self,
         dp: [f64; 2],
@@ -474,38 +458,18 @@ impl Solver<'_, '_> {
         mut d: [f64; 2],
         t: f64,
     ) -> Result<([f64; 2], MeshAt)> {
-        let [k0, k1, k2] = self.kbar;
-        let mut prev: Option<Sums> = None;
+        let mut prev: Option<MeshMoments> = None;
         for _ in 0..64 {
             self.newton_iterations += 1;
-            let sm = sums(&self.buf, d, self.rhs.unilateral);
-            let at = self.mesh_departure(&sm, d);
-            if prev.is_some_and(|p| p.k == sm.k && p.kz == sm.kz && p.kzz == sm.kzz) {
-                return Ok((d, at));
+            let (am, gms) = active_moments(&self.buf, d, self.rhs.unilateral);
+            if prev.is_some_and(|p| p.k == am.k && p.kz == am.kz && p.kzz == am.kzz) {
+                return Ok((d, self.mesh_departure(&am, gms, d)));
             }
-            // Residual and generalized Jacobian of R(d) = d − dp − S g(d).
-            let r = [
-                d[0] - dp[0] - s[0][0] * at.g[0] - s[0][1] * at.g[1],
-                d[1] - dp[1] - s[1][0] * at.g[0] - s[1][1] * at.g[1],
-            ];
-            let dg = [[sm.k - k0, sm.kz - k1], [sm.kz - k1, sm.kzz - k2]];
-            let j = [
-                [
-                    1.0 - s[0][0] * dg[0][0] - s[0][1] * dg[1][0],
-                    -s[0][0] * dg[0][1] - s[0][1] * dg[1][1],
-                ],
-                [
-                    -s[1][0] * dg[0][0] - s[1][1] * dg[1][0],
-                    1.0 - s[1][0] * dg[0][1] - s[1][1] * dg[1][1],
-                ],
-            ];
-            let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
-            if !(det.is_finite() && det.abs() > 1e-300) {
+            let Some(next) = self.linear_solution(&am, dp, s) else {
                 break;
-            }
-            d[0] -= (j[1][1] * r[0] - j[0][1] * r[1]) / det;
-            d[1] -= (-j[1][0] * r[0] + j[0][0] * r[1]) / det;
-            prev = Some(sm);
+            };
+            d = next;
+            prev = Some(am);
         }
         Err(DynError::Solver {
             solver: "modal".into(),
