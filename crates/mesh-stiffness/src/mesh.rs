@@ -165,8 +165,6 @@ struct PairSpan<'a> {
     fault: Option<&'a FaultLayer>,
     ep: &'a [[f64; 2]],
     eg: &'a [[f64; 2]],
-    /// Pinion and gear tooth of the pair.
-    teeth: (usize, usize),
 }
 
 impl PairSpan<'_> {
@@ -225,9 +223,10 @@ pub struct TabulatedMesh {
     /// q = i / m_step. Empty when the grid is not aligned (m_step = 0).
     pre_k: Vec<[f64; 6]>,
     /// The same for the error products of each pinion / gear tooth, `last` per tooth:
-    /// (a e, a d + b e, b d, and the three times q) with (e, d) the tooth's error interval.
-    pre_ep: Vec<[f64; 6]>,
-    pre_eg: Vec<[f64; 6]>,
+    /// (a e, a d + b e, b d) with (e, d) the tooth's error interval (the equivalent coupling
+    /// needs only Σ k e).
+    pre_ep: Vec<[f64; 3]>,
+    pre_eg: Vec<[f64; 3]>,
     fault: Option<FaultLayer>,
     errors: Option<(ProfileErrors, ProfileErrors)>,
     /// Per tooth, (e_i, e_{i+1} − e_i) along u for the pinion and the gear (gear reversed:
@@ -242,7 +241,13 @@ pub struct TabulatedMesh {
 
 /// Σ over the residue chain lo, lo + m, …, hi of a prefix-summed table starting at `off`.
 #[inline(always)]
-fn prefix_range(pre: &[[f64; 6]], off: usize, lo: usize, hi: usize, m: usize) -> [f64; 6] {
+fn prefix_range<const C: usize>(
+    pre: &[[f64; C]],
+    off: usize,
+    lo: usize,
+    hi: usize,
+    m: usize,
+) -> [f64; C] {
     let top = pre[off + hi];
     if lo >= m {
         let bot = pre[off + lo - m];
@@ -414,15 +419,14 @@ impl TabulatedMesh {
         ];
         let (pre_k, pre_ep, pre_eg) = if m_step > 0 {
             let m = m_step;
-            let chain = |vals: &mut Vec<[f64; 6]>, base: usize| {
+            fn chain<const C: usize>(vals: &mut [[f64; C]], base: usize, m: usize, last: usize) {
                 for i in m..last {
                     let prev = vals[base + i - m];
-                    let v = &mut vals[base + i];
-                    for c in 0..6 {
-                        v[c] += prev[c];
+                    for (v, p) in vals[base + i].iter_mut().zip(prev) {
+                        *v += p;
                     }
                 }
-            };
+            }
             let mut pk: Vec<[f64; 6]> = k_lin
                 .iter()
                 .enumerate()
@@ -431,21 +435,18 @@ impl TabulatedMesh {
                     [a, q * a, q * q * a, b, q * b, q * q * b]
                 })
                 .collect();
-            chain(&mut pk, 0);
-            let products = |err: &[[f64; 2]]| -> Vec<[f64; 6]> {
-                let mut out: Vec<[f64; 6]> = err
+            chain(&mut pk, 0, m, last);
+            let products = |err: &[[f64; 2]]| -> Vec<[f64; 3]> {
+                let mut out: Vec<[f64; 3]> = err
                     .iter()
                     .enumerate()
                     .map(|(idx, &[e, d])| {
-                        let i = idx % last;
-                        let [a, b] = k_lin[i];
-                        let q = (i / m) as f64;
-                        let (x, y, w) = (a * e, a * d + b * e, b * d);
-                        [x, y, w, q * x, q * y, q * w]
+                        let [a, b] = k_lin[idx % last];
+                        [a * e, a * d + b * e, b * d]
                     })
                     .collect();
                 for t in 0..err.len() / last {
-                    chain(&mut out, t * last);
+                    chain(&mut out, t * last, m, last);
                 }
                 out
             };
@@ -757,7 +758,6 @@ impl TabulatedMesh {
                 fault,
                 ep,
                 eg,
-                teeth: (this_p, this_g),
             });
         }
     }
@@ -1054,23 +1054,12 @@ impl TabulatedMesh {
             self.pair_moments(p, &mut a);
             if let Some(fl) = p.fault {
                 // The damaged tooth: the healthy sums minus the slices whose contact point lies
-                // in a removed cell (the bounds z_min, z_max, e_max stay valid, if wider). The
-                // slices' u decrease with j, so one cursor walks the break intervals.
-                let mut cursor = fl.breaks.len();
-                for &j in &fl.damaged {
-                    if j < p.j0 || j >= p.j1 {
-                        continue;
-                    }
-                    let u = self.u_of(p, j);
-                    while cursor > 0 && fl.breaks[cursor - 1] > u {
-                        cursor -= 1;
-                    }
-                    if !fl.present[j * fl.n_intervals + cursor] {
-                        let (i, fr) = self.locate(p, j);
-                        let k = self.k_at(i, fr) * self.entry_fraction(p, j);
-                        a.add(-k, self.z_m[j], p.error(i, fr));
-                    }
-                }
+                // in a removed cell (the bounds z_min, z_max, e_max stay valid, if wider).
+                self.removed_slices(fl, p.j0, p.j1, p.u0, |j| {
+                    let (i, fr) = self.locate(p, j);
+                    let k = self.k_at(i, fr) * self.entry_fraction(p, j);
+                    a.add(-k, self.z_m[j], p.error(i, fr));
+                });
             }
         });
         if !self.has_errors {
@@ -1172,19 +1161,9 @@ impl TabulatedMesh {
                 }
             }
             if let Some(fl) = fault {
-                let mut cursor = fl.breaks.len();
-                for &j in &fl.damaged {
-                    if j < j0 || j >= j1 {
-                        continue;
-                    }
-                    let u = (u0 - j as f64 * self.lag_step).clamp(0.0, self.eps_alpha);
-                    while cursor > 0 && fl.breaks[cursor - 1] > u {
-                        cursor -= 1;
-                    }
-                    if !fl.present[j * fl.n_intervals + cursor] {
-                        self.one_slice(&at, &mut a, &mut e_acc, j, -1.0);
-                    }
-                }
+                self.removed_slices(fl, j0, j1, u0, |j| {
+                    self.one_slice(&at, &mut a, &mut e_acc, j, -1.0);
+                });
             }
         }
         let e = if errors && a.k > 0.0 {
@@ -1196,6 +1175,33 @@ impl TabulatedMesh {
         a.kze = a.kz * e;
         a.e_max = e;
         a
+    }
+
+    /// Calls `f` for every slice j in [j0, j1) of the damaged tooth whose contact point (at
+    /// roll position u0 − j · lag step) lies in a removed cell. The slices' u decrease with j,
+    /// so one cursor walks the break intervals.
+    #[inline]
+    fn removed_slices(
+        &self,
+        fl: &FaultLayer,
+        j0: usize,
+        j1: usize,
+        u0: f64,
+        mut f: impl FnMut(usize),
+    ) {
+        let mut cursor = fl.breaks.len();
+        for &j in &fl.damaged {
+            if j < j0 || j >= j1 {
+                continue;
+            }
+            let u = (u0 - j as f64 * self.lag_step).clamp(0.0, self.eps_alpha);
+            while cursor > 0 && fl.breaks[cursor - 1] > u {
+                cursor -= 1;
+            }
+            if !fl.present[j * fl.n_intervals + cursor] {
+                f(j);
+            }
+        }
     }
 
     /// Adds slice j of the pair at `at` (its own table index, clamped at the path's ends, and
@@ -1260,17 +1266,15 @@ impl TabulatedMesh {
             let k = self.k_at(i, fr) * self.entry_fraction(p, j);
             a.add(k, self.z_m[j], p.error(i, fr));
         }
-        let Some((lo, hi)) = self.fast_indices(p, ja, jb) else {
+        // (The prefix-sum bulk of aligned meshes is `moments_aligned`'s; this path serves the
+        // per-slice coupling and unaligned tables.)
+        let Some((_, hi)) = self.fast_indices(p, ja, jb) else {
             return;
         };
         let m = self.m_step;
         let fr = p.fr0;
         let zs = &self.z_m[ja..jb];
-        if !self.pre_k.is_empty()
-            && (p.ep.is_empty() || self.error_coupling == ErrorCoupling::Equivalent)
-        {
-            self.bulk_moments(p, a, ja, lo, hi);
-        } else if p.ep.is_empty() {
+        if p.ep.is_empty() {
             for (t, &z) in zs.iter().enumerate() {
                 let [x, y] = self.k_lin[hi - t * m];
                 a.add(x + fr * y, z, 0.0);
@@ -1283,46 +1287,6 @@ impl TabulatedMesh {
                 let [e2, d2] = p.eg[i];
                 a.add(x + fr * y, z, e1 + e2 + fr * (d1 + d2));
             }
-        }
-    }
-
-    /// Adds the moments of the bulk [ja, …] of pair `p` (table intervals lo, lo + m, …, hi)
-    /// from the prefix sums: with q = i / m the slice is j = Q − q and z_j = Z − q Δz, so
-    /// Σ k z = Z Σk − Δz Σ q k and Σ k z² = Z² Σk − 2 Z Δz Σ q k + Δz² Σ q² k.
-    #[inline]
-    fn bulk_moments(&self, p: &PairSpan<'_>, a: &mut MeshMoments, ja: usize, lo: usize, hi: usize) {
-        let m = self.m_step;
-        let fr = p.fr0;
-        let range = |pre: &[[f64; 6]], base: usize| -> [f64; 6] {
-            let top = pre[base + hi];
-            if lo >= m {
-                let bot = pre[base + lo - m];
-                std::array::from_fn(|c| top[c] - bot[c])
-            } else {
-                top
-            }
-        };
-        let r = range(&self.pre_k, 0);
-        let k = r[0] + fr * r[3];
-        let k1 = r[1] + fr * r[4];
-        let k2 = r[2] + fr * r[5];
-        let dz = if self.z_m.len() > 1 {
-            self.z_m[1] - self.z_m[0]
-        } else {
-            0.0
-        };
-        let zz = self.z_m[ja] + self.div_m(hi as i64) as f64 * dz;
-        a.k += k;
-        a.kz += zz * k - dz * k1;
-        a.kzz += zz * zz * k - 2.0 * zz * dz * k1 + dz * dz * k2;
-        if !p.ep.is_empty() {
-            let (tp, tg) = p.teeth;
-            let ep = range(&self.pre_ep, tp * self.last);
-            let eg = range(&self.pre_eg, tg * self.last);
-            let ke = ep[0] + eg[0] + fr * (ep[1] + eg[1]) + fr * fr * (ep[2] + eg[2]);
-            let ke1 = ep[3] + eg[3] + fr * (ep[4] + eg[4]) + fr * fr * (ep[5] + eg[5]);
-            a.ke += ke;
-            a.kze += zz * ke - dz * ke1;
         }
     }
 
