@@ -49,7 +49,7 @@ use crate::error::{DynError, Result};
 use crate::linalg::N;
 use crate::model::dof;
 use crate::params::SimulationParams;
-use crate::solve::{Eval, NS, Observer, Rhs, SampleGrid, Stats};
+use crate::solve::{DiscontinuityQueue, Eval, NS, Observer, Rhs, SampleGrid, Stats};
 
 /// Highest interpolation order of the modal integrator.
 pub const MAX_ORDER: usize = 3;
@@ -511,37 +511,6 @@ struct State {
     vel: [f64; N],
 }
 
-/// The mesh discontinuities ahead, fetched from the mesh model a few cycles at a time.
-struct Cuts {
-    pending: std::collections::VecDeque<f64>,
-    s_done: f64,
-}
-
-impl Cuts {
-    /// The next discontinuity in (s_a, s_b), if any (earlier ones are dropped).
-    fn next_in(&mut self, mesh: &dyn mesh_stiffness::MeshModel, s_a: f64, s_b: f64) -> Option<f64> {
-        loop {
-            while let Some(&c) = self.pending.front() {
-                if c <= s_a {
-                    self.pending.pop_front();
-                } else {
-                    return (c < s_b).then_some(c);
-                }
-            }
-            if self.s_done >= s_b {
-                return None;
-            }
-            let s1 = self.s_done.max(s_a) + 8.0;
-            self.pending.extend(crate::solve::sorted_discontinuities(
-                mesh,
-                self.s_done.max(s_a),
-                s1,
-            ));
-            self.s_done = s1;
-        }
-    }
-}
-
 /// Integrates with the modal exponential integrator; see the module documentation.
 pub fn run(
     rhs: &Rhs<'_>,
@@ -628,10 +597,7 @@ pub fn run(
         next_sample = 1;
     }
     let samples_start = (grid.t0 / grid.dt).round() as u64;
-    let mut cuts = Cuts {
-        pending: std::collections::VecDeque::new(),
-        s_done: rhs.mesh_position(0.0),
-    };
+    let mut cuts = DiscontinuityQueue::new(rhs.mesh_position(0.0));
     let mut step_no: u64 = 0;
     let mut s_a = rhs.mesh_position(0.0);
     while step_no < total_steps {

@@ -248,12 +248,53 @@ pub struct Stats {
 /// Observer of the solution at the sample times: (t, state [ũ, ũ'], its derivative, eval).
 pub type Observer<'o> = dyn FnMut(f64, &[f64], &[f64], Eval) + 'o;
 
+/// The mesh discontinuities ahead, in mesh cycles, fetched from the mesh model a few cycles at
+/// a time (both the adaptive solvers' stops and the modal integrator's step splits).
+pub(crate) struct DiscontinuityQueue {
+    pending: std::collections::VecDeque<f64>,
+    s_done: f64,
+}
+
+impl DiscontinuityQueue {
+    /// Cycles fetched from the mesh model at once.
+    const CHUNK: f64 = 8.0;
+
+    /// A queue of the discontinuities from mesh position `s0` on.
+    pub(crate) fn new(s0: f64) -> Self {
+        Self {
+            pending: std::collections::VecDeque::new(),
+            s_done: s0,
+        }
+    }
+
+    /// The next discontinuity in (s_a, s_b), if any (earlier ones are dropped).
+    pub(crate) fn next_in(&mut self, mesh: &dyn MeshModel, s_a: f64, s_b: f64) -> Option<f64> {
+        loop {
+            while let Some(&c) = self.pending.front() {
+                if c <= s_a {
+                    self.pending.pop_front();
+                } else {
+                    return (c < s_b).then_some(c);
+                }
+            }
+            if self.s_done >= s_b {
+                return None;
+            }
+            let s0 = self.s_done.max(s_a);
+            let s1 = s0 + Self::CHUNK;
+            let mut ds = mesh.discontinuities(s0, s1);
+            ds.retain(|s| s.is_finite());
+            ds.sort_by(f64::total_cmp);
+            self.pending.extend(ds);
+            self.s_done = s1;
+        }
+    }
+}
+
 struct Stops<'r, 'a> {
     rhs: &'r Rhs<'a>,
     enabled: bool,
-    pending: Vec<f64>,
-    s_done: f64,
-    chunk: f64,
+    queue: DiscontinuityQueue,
     t_end: f64,
 }
 
@@ -264,33 +305,17 @@ impl Stops<'_, '_> {
             return self.t_end;
         }
         let eps = 1e-12_f64.max(t.abs() * 1e-13);
-        loop {
-            while let Some(&first) = self.pending.first() {
-                if first > t + eps {
-                    return first.min(self.t_end);
-                }
-                self.pending.remove(0);
+        let s_end = self.rhs.mesh_position(self.t_end);
+        let mut from = self.rhs.mesh_position(t);
+        while let Some(c) = self.queue.next_in(self.rhs.mesh, from, s_end) {
+            let tc = self.rhs.time_of_mesh_position(c);
+            if tc > t + eps {
+                return tc.min(self.t_end);
             }
-            let s_end = self.rhs.mesh_position(self.t_end);
-            if self.s_done >= s_end {
-                return self.t_end;
-            }
-            let s1 = (self.s_done + self.chunk).min(s_end);
-            self.pending = sorted_discontinuities(self.rhs.mesh, self.s_done, s1)
-                .into_iter()
-                .map(|s| self.rhs.time_of_mesh_position(s))
-                .collect();
-            self.s_done = s1;
+            from = c;
         }
+        self.t_end
     }
-}
-
-/// The mesh's discontinuities in [s0, s1), finite and ascending.
-pub(crate) fn sorted_discontinuities(mesh: &dyn MeshModel, s0: f64, s1: f64) -> Vec<f64> {
-    let mut ds = mesh.discontinuities(s0, s1);
-    ds.retain(|s| s.is_finite());
-    ds.sort_by(f64::total_cmp);
-    ds
 }
 
 /// Integrates from `y0` at t = 0 and calls `obs` at every sample time of `grid`.
@@ -308,9 +333,7 @@ pub fn integrate(
     let stops = Stops {
         rhs,
         enabled: sim.stop_at_discontinuities,
-        pending: Vec::new(),
-        s_done: rhs.mesh_position(0.0),
-        chunk: 8.0,
+        queue: DiscontinuityQueue::new(rhs.mesh_position(0.0)),
         t_end,
     };
     let stats = match sim.solver {
