@@ -18,7 +18,7 @@
 //!
 //! (Cohen et al. 2024 and Dadon et al. 2018 as summarised in SPEC.md §4.)
 
-use mesh_stiffness::{MeshModel, SliceContact};
+use mesh_stiffness::{MeshModel, MeshMoments, SliceContact};
 use serde::Serialize;
 
 use crate::error::{DynError, Problem, Result};
@@ -111,35 +111,28 @@ impl MeshAverage {
         for i in 0..n {
             let s = (i as f64 + 0.5) / n as f64 * period;
             // The one-pass moments where the mesh has them (the same sums), else the contacts.
-            let k = match mesh.moments(s) {
-                Some(m) => {
-                    let v = [m.k, m.kz, m.kzz, m.ke, m.kze];
-                    if !v.iter().all(|x| x.is_finite()) {
-                        return Err(DynError::Mesh {
-                            mesh: mesh.name().to_string(),
-                            s,
-                            message: format!("non-finite moments {m:?}"),
-                        });
-                    }
-                    for c in 1..5 {
-                        acc[c] += v[c];
-                    }
-                    m.k
-                }
+            let m = match mesh.moments(s) {
+                Some(m) => m,
                 None => {
                     mesh.contacts(s, &mut buf);
-                    let mut k = 0.0;
                     for c in &buf {
                         check_contact(mesh, s, c)?;
-                        k += c.stiffness_n_per_m;
-                        acc[1] += c.stiffness_n_per_m * c.z_m;
-                        acc[2] += c.stiffness_n_per_m * c.z_m * c.z_m;
-                        acc[3] += c.stiffness_n_per_m * c.error_m;
-                        acc[4] += c.stiffness_n_per_m * c.error_m * c.z_m;
                     }
-                    k
+                    MeshMoments::from_contacts(&buf)
                 }
             };
+            let v = [m.k, m.kz, m.kzz, m.ke, m.kze];
+            if !v.iter().all(|x| x.is_finite()) {
+                return Err(DynError::Mesh {
+                    mesh: mesh.name().to_string(),
+                    s,
+                    message: format!("non-finite moments {m:?}"),
+                });
+            }
+            for c in 1..5 {
+                acc[c] += v[c];
+            }
+            let k = m.k;
             acc[0] += k;
             kmin = kmin.min(k);
             kmax = kmax.max(k);
