@@ -27,6 +27,7 @@ fn bt3_adds_gear_order_sidebands_to_the_gm_dominated_healthy_spectrum() {
     let cat = FaultCatalogue::embedded().unwrap();
     let stiffness = StiffnessParams {
         profile_errors: false,
+        pitch_errors: false,
         slices: 30,
         ..StiffnessParams::default()
     };

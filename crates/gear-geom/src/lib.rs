@@ -25,6 +25,7 @@
 pub mod catalogue;
 pub mod damage;
 pub mod error;
+pub mod modification;
 pub mod pair;
 pub mod params;
 pub mod slices;
@@ -33,6 +34,7 @@ pub mod wheel;
 pub use catalogue::{FaultCatalogue, FaultState};
 pub use damage::{Breakage, Chip, DamageMask, DamageShape, Missing, TipLoss, ToothDamage};
 pub use error::{GeomError, Problem, Result};
+pub use modification::{ReliefShape, ToothModification};
 pub use pair::{ContactRatio, GearPair, inverse_involute};
 pub use params::{GearPairParams, Member};
 pub use slices::{Slices, ToothGrid};

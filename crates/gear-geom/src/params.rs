@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{GeomError, Problem, Result};
+use crate::modification::ToothModification;
 use crate::pair::GearPair;
 
 /// One wheel of the pair.
@@ -63,6 +64,7 @@ fn d_din() -> u8 {
 /// | `profile_shift_pinion`, `profile_shift_gear` | x1, x2 | 0 | no undercut, no pointed tip |
 /// | `bore_radius_pinion_mm`, `bore_radius_gear_mm` | bore radii | — | > 0, < root radius |
 /// | `din_quality` | DIN 3962 grade | 7 | 1..=12 |
+/// | `pinion_modification`, `gear_modification` | tip relief, crowning ([`ToothModification`]) | none | |
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GearPairParams {
@@ -102,6 +104,12 @@ pub struct GearPairParams {
     /// DIN 3962 quality grade of both wheels, 1..=12 (default 7).
     #[serde(default = "d_din")]
     pub din_quality: u8,
+    /// Tooth modifications of the pinion (default none).
+    #[serde(default, skip_serializing_if = "ToothModification::is_none")]
+    pub pinion_modification: ToothModification,
+    /// Tooth modifications of the gear (default none).
+    #[serde(default, skip_serializing_if = "ToothModification::is_none")]
+    pub gear_modification: ToothModification,
 }
 
 impl GearPairParams {
@@ -123,6 +131,8 @@ impl GearPairParams {
             bore_radius_pinion_mm: 10.0,
             bore_radius_gear_mm: 10.0,
             din_quality: 7,
+            pinion_modification: ToothModification::default(),
+            gear_modification: ToothModification::default(),
         }
     }
 
@@ -144,6 +154,10 @@ impl GearPairParams {
         }
         let pair = GearPair::from_params_unchecked(self.clone());
         pair.check_derived(&mut p);
+        self.pinion_modification
+            .check_wheel("pinion_modification", pair.pinion(), &mut p);
+        self.gear_modification
+            .check_wheel("gear_modification", pair.gear(), &mut p);
         if p.is_empty() {
             Ok(pair)
         } else {
@@ -261,6 +275,9 @@ impl GearPairParams {
                 ));
             }
         }
+        self.pinion_modification
+            .check_fields("pinion_modification", p);
+        self.gear_modification.check_fields("gear_modification", p);
         if !(1..=12).contains(&self.din_quality) {
             p.push(Problem::new(
                 "din_quality",

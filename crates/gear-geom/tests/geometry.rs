@@ -140,6 +140,8 @@ fn profile_shifted_spur_khk_example() {
         bore_radius_pinion_mm: 5.0,
         bore_radius_gear_mm: 10.0,
         din_quality: 7,
+        pinion_modification: Default::default(),
+        gear_modification: Default::default(),
     };
     let pair = params.check().unwrap();
     let awt = pair.working_pressure_angle_rad();
@@ -168,6 +170,8 @@ fn profile_shifted_helical_khk_example() {
         bore_radius_pinion_mm: 5.0,
         bore_radius_gear_mm: 20.0,
         din_quality: 7,
+        pinion_modification: Default::default(),
+        gear_modification: Default::default(),
     };
     let pair = params.check().unwrap();
     assert_relative_eq!(

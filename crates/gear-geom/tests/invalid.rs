@@ -250,6 +250,7 @@ proptest! {
             addendum_factor: ha, dedendum_factor: hf, root_fillet_factor: rho,
             profile_shift_pinion: x1, profile_shift_gear: x2,
             bore_radius_pinion_mm: r1, bore_radius_gear_mm: r2, din_quality: q,
+            pinion_modification: Default::default(), gear_modification: Default::default(),
         };
         match p.check() {
             Ok(pair) => {

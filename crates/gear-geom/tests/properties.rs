@@ -33,6 +33,8 @@ fn pairs() -> impl Strategy<Value = GearPairParams> {
             bore_radius_pinion_mm: 0.5 * m,
             bore_radius_gear_mm: 0.5 * m,
             din_quality: 7,
+            pinion_modification: Default::default(),
+            gear_modification: Default::default(),
         })
 }
 

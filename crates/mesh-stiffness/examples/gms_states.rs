@@ -10,6 +10,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let pair = GearPairParams::paper_rig().check()?;
     let params = StiffnessParams {
         profile_errors: false,
+        pitch_errors: false,
         ..StiffnessParams::default()
     };
     let iso = iso_estimate(&pair)?;

@@ -219,6 +219,171 @@ impl ProfileErrors {
     }
 }
 
+/// Pitch tolerances of one wheel by quality grade, in metres: the single pitch deviation f_pt
+/// and the total cumulative pitch deviation F_p.
+///
+/// The values are the formulas of ISO 1328-1:1995 (clause 6.2, the ISO counterpart of the DIN
+/// 3962 pitch tables, whose grades 1..=12 are taken here as ISO classes 1..=12): for class 5,
+/// f_pt = 0.3 (m + 0.4 √d) + 4 and F_p = 0.3 m + 1.25 √d + 7 (m the normal module, d the
+/// reference diameter, both mm; µm), each class a factor √2 from the next,
+/// value(Q) = value(5) · 2^((Q − 5)/2), rounded as the standard rounds (to 0.1 µm below 5 µm,
+/// 0.5 µm from 5 to 10 µm, 1 µm above).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PitchTolerances {
+    /// Grade 1..=12.
+    pub grade: u8,
+    /// Single pitch deviation tolerance f_pt, m.
+    pub f_pt_m: f64,
+    /// Total cumulative pitch deviation tolerance F_p, m.
+    pub f_p_total_m: f64,
+}
+
+/// ISO 1328-1:1995 rounding of a tolerance in µm.
+fn iso1328_round(v: f64) -> f64 {
+    if v > 10.0 {
+        v.round()
+    } else if v >= 5.0 {
+        (v * 2.0).round() / 2.0
+    } else {
+        (v * 10.0).round() / 10.0
+    }
+}
+
+impl PitchTolerances {
+    /// The tolerances of `grade` (1..=12) for a wheel of normal module `module_m` and reference
+    /// diameter `diameter_m`.
+    pub fn for_grade(grade: u8, module_m: f64, diameter_m: f64) -> Result<Self> {
+        if !(1..=12).contains(&grade) {
+            return Err(StiffnessError::DinGrade(grade));
+        }
+        let (m, d) = (module_m * 1e3, diameter_m * 1e3);
+        if !(m.is_finite() && d.is_finite() && m > 0.0 && d > 0.0) {
+            return Err(StiffnessError::Geometry(format!(
+                "pitch tolerances need a positive module and diameter, got {m} mm and {d} mm"
+            )));
+        }
+        let step = 2f64.powf(0.5 * (f64::from(grade) - 5.0));
+        let f_pt5 = 0.3 * (m + 0.4 * d.sqrt()) + 4.0;
+        let f_p5 = 0.3 * m + 1.25 * d.sqrt() + 7.0;
+        Ok(Self {
+            grade,
+            f_pt_m: iso1328_round(f_pt5 * step) * 1e-6,
+            f_p_total_m: iso1328_round(f_p5 * step) * 1e-6,
+        })
+    }
+}
+
+/// The pitch deviations of one wheel: the position deviation of every tooth's flank along the
+/// reference circle, m (positive: the flank lags its nominal position, a gap on the driving
+/// flank).
+///
+/// Tooth i of z: P_i = A sin(2π i / z + φ) + r_i, a once-per-revolution cumulative part (the
+/// shape an eccentric cut gives) plus an independent per-tooth part r_i uniform in [−c, c].
+/// Per wheel A = ½ (F_p − f_pt) · U(0.5, 1), φ uniform, and c = ½ max(f_pt − 2π A / z, 0) ·
+/// U(0.5, 1), so that the realised single pitch deviations |P_i − P_{i−1}| stay within f_pt and
+/// the realised cumulative deviation max P − min P within F_p: a wheel of the grade, not at its
+/// tolerance limit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PitchErrors {
+    tolerances: PitchTolerances,
+    amplitude_m: f64,
+    phase_rad: f64,
+    random_bound_m: f64,
+    position_m: Vec<f64>,
+}
+
+impl PitchErrors {
+    /// Draws the pitch deviations of a wheel of `teeth` teeth from `rng`.
+    pub fn generate(tolerances: PitchTolerances, teeth: u32, rng: &mut ChaCha8Rng) -> Result<Self> {
+        if teeth == 0 {
+            return Err(StiffnessError::Geometry(
+                "pitch errors need at least one tooth".into(),
+            ));
+        }
+        let z = f64::from(teeth);
+        let amplitude_m = 0.5
+            * (tolerances.f_p_total_m - tolerances.f_pt_m).max(0.0)
+            * rng.random_range(0.5..=1.0);
+        let phase_rad = rng.random_range(0.0..std::f64::consts::TAU);
+        let random_bound_m = 0.5
+            * (tolerances.f_pt_m - std::f64::consts::TAU * amplitude_m / z).max(0.0)
+            * rng.random_range(0.5..=1.0);
+        let position_m = (0..teeth)
+            .map(|i| {
+                let r = if random_bound_m > 0.0 {
+                    rng.random_range(-random_bound_m..=random_bound_m)
+                } else {
+                    0.0
+                };
+                amplitude_m * (std::f64::consts::TAU * f64::from(i) / z + phase_rad).sin() + r
+            })
+            .collect();
+        Ok(Self {
+            tolerances,
+            amplitude_m,
+            phase_rad,
+            random_bound_m,
+            position_m,
+        })
+    }
+
+    /// Pitch deviations given tooth by tooth (tests, measured wheels), m.
+    pub fn from_positions(tolerances: PitchTolerances, position_m: Vec<f64>) -> Self {
+        Self {
+            tolerances,
+            amplitude_m: 0.0,
+            phase_rad: 0.0,
+            random_bound_m: 0.0,
+            position_m,
+        }
+    }
+
+    /// The tolerances drawn against.
+    pub fn tolerances(&self) -> &PitchTolerances {
+        &self.tolerances
+    }
+
+    /// Amplitude A of the once-per-revolution part, m.
+    pub fn amplitude_m(&self) -> f64 {
+        self.amplitude_m
+    }
+
+    /// Phase φ of the once-per-revolution part, rad.
+    pub fn phase_rad(&self) -> f64 {
+        self.phase_rad
+    }
+
+    /// Bound c of the per-tooth random part, m.
+    pub fn random_bound_m(&self) -> f64 {
+        self.random_bound_m
+    }
+
+    /// Position deviation of every tooth, m.
+    pub fn positions(&self) -> &[f64] {
+        &self.position_m
+    }
+
+    /// Position deviation of tooth `t`, m (0 beyond the tooth count).
+    pub fn at(&self, t: usize) -> f64 {
+        self.position_m.get(t).copied().unwrap_or(0.0)
+    }
+
+    /// Largest single pitch deviation |P_i − P_{i−1}| (cyclic), m.
+    pub fn single_pitch_max_m(&self) -> f64 {
+        let n = self.position_m.len();
+        (0..n)
+            .map(|i| (self.position_m[i] - self.position_m[(i + n - 1) % n]).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Total cumulative pitch deviation max P − min P, m.
+    pub fn cumulative_m(&self) -> f64 {
+        let hi = self.position_m.iter().copied().fold(f64::MIN, f64::max);
+        let lo = self.position_m.iter().copied().fold(f64::MAX, f64::min);
+        if hi >= lo { hi - lo } else { 0.0 }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -265,5 +430,32 @@ mod tests {
             DinTolerances::for_grade(13),
             Err(StiffnessError::DinGrade(13))
         ));
+    }
+
+    #[test]
+    fn pitch_tolerances_follow_the_iso_1328_formulas() {
+        // Class 5, m 3 mm, d 58 mm (hand calculation of the ISO 1328-1:1995 formulas):
+        // f_pt = 0.3 (3 + 0.4 √58) + 4 = 5.81 → 6.0 µm; F_p = 0.9 + 1.25 √58 + 7 = 17.42 → 17 µm.
+        let t = PitchTolerances::for_grade(5, 3e-3, 58e-3).unwrap();
+        assert!((t.f_pt_m - 6.0e-6).abs() < 1e-12, "{}", t.f_pt_m);
+        assert!((t.f_p_total_m - 17.0e-6).abs() < 1e-12, "{}", t.f_p_total_m);
+        // Class 7 = class 5 × 2: f_pt 11.62 → 12 µm, F_p 34.84 → 35 µm.
+        let t = PitchTolerances::for_grade(7, 3e-3, 58e-3).unwrap();
+        assert!((t.f_pt_m - 12.0e-6).abs() < 1e-12);
+        assert!((t.f_p_total_m - 35.0e-6).abs() < 1e-12);
+        assert!(PitchTolerances::for_grade(13, 3e-3, 58e-3).is_err());
+        assert!(PitchTolerances::for_grade(7, 0.0, 58e-3).is_err());
+    }
+
+    #[test]
+    fn drawn_pitch_errors_stay_within_their_tolerances() {
+        let tol = PitchTolerances::for_grade(7, 3e-3, 58e-3).unwrap();
+        for seed in 0..50 {
+            let p = PitchErrors::generate(tol, 18, &mut ChaCha8Rng::seed_from_u64(seed)).unwrap();
+            assert!(p.single_pitch_max_m() <= tol.f_pt_m * (1.0 + 1e-12));
+            assert!(p.cumulative_m() <= tol.f_p_total_m * (1.0 + 1e-12));
+            // Not trivially small either: the once-per-rev part is at least a quarter of F_p − f_pt.
+            assert!(p.amplitude_m() >= 0.25 * (tol.f_p_total_m - tol.f_pt_m));
+        }
     }
 }

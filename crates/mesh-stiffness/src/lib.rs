@@ -59,7 +59,7 @@ pub mod pem;
 mod quad;
 pub mod slice;
 
-pub use din3962::{DinTolerances, ProfileErrors};
+pub use din3962::{DinTolerances, PitchErrors, PitchTolerances, ProfileErrors};
 pub use error::{Problem, Result, StiffnessError};
 pub use iso6336::{IsoEstimate, IsoInput};
 pub use mesh::{FaultSpec, MeshState, TabulatedMesh, iso_estimate};

@@ -23,7 +23,7 @@ use gear_geom::{DamageMask, FaultState, GearPair, Member, ToothGrid};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::din3962::ProfileErrors;
+use crate::din3962::{PitchErrors, PitchTolerances, ProfileErrors};
 use crate::error::{Result, StiffnessError};
 use crate::iso6336::{self, IsoEstimate, IsoInput};
 use crate::params::{ErrorCoupling, SliceModelKind, StiffnessParams};
@@ -209,8 +209,9 @@ pub struct TabulatedMesh {
     inv_du: f64,
     /// 1 / m_step (0 when m_step = 0).
     inv_m: f64,
-    /// Σ z_j and Σ z_j² over all slices (a spur pair touches with every slice at once).
-    z_sums: [f64; 2],
+    /// Σ z_j, Σ z_j², Σ z_j³ and max z_j² over all slices (a spur pair touches with every
+    /// slice at once).
+    z_sums: [f64; 4],
     /// Table intervals per slice lag step (0: the grid is not aligned with the slices — spur,
     /// or slices finer than the tabulation — and each slice is located by its own u).
     m_step: usize,
@@ -229,8 +230,12 @@ pub struct TabulatedMesh {
     pre_eg: Vec<[f64; 3]>,
     fault: Option<FaultLayer>,
     errors: Option<(ProfileErrors, ProfileErrors)>,
+    pitch: Option<(PitchErrors, PitchErrors)>,
+    /// Lead crowning of both wheels as the coefficient c of the separation c z² (m⁻¹; 0: none).
+    crown_c: f64,
     /// Per tooth, (e_i, e_{i+1} − e_i) along u for the pinion and the gear (gear reversed:
-    /// its ŝ = 1 − u/ε_α), `points − 1` intervals per tooth; empty without profile errors.
+    /// its ŝ = 1 − u/ε_α), `points − 1` intervals per tooth: the no-load separation of the
+    /// tooth's profile error, pitch deviation and tip relief; empty without any of them.
     err_p: Vec<[f64; 2]>,
     err_g: Vec<[f64; 2]>,
     stiffness_period: u32,
@@ -379,6 +384,30 @@ impl TabulatedMesh {
         } else {
             None
         };
+        let pitch = if params.pitch_errors {
+            let grade = params.pitch_grade.unwrap_or(pair.params().din_quality);
+            // Their own stream of the pair's seed: switching them on or off leaves the
+            // profile errors of that seed unchanged.
+            let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+            rng.set_stream(1);
+            let mn = pair.normal_module_m();
+            let draw = |w: &gear_geom::Wheel, rng: &mut ChaCha8Rng| -> Result<PitchErrors> {
+                let tol = PitchTolerances::for_grade(grade, mn, 2.0 * w.pitch_radius_m)?;
+                PitchErrors::generate(tol, w.teeth, rng)
+            };
+            let pp = draw(pair.pinion(), &mut rng)?;
+            let pg = draw(pair.gear(), &mut rng)?;
+            Some((pp, pg))
+        } else {
+            None
+        };
+        let mods = (
+            pair.params().pinion_modification,
+            pair.params().gear_modification,
+        );
+        let relief = !(mods.0.tip_relief_um == 0.0 && mods.1.tip_relief_um == 0.0);
+        let b = pair.face_width_m();
+        let crown_c = (mods.0.crowning_um + mods.1.crowning_um) * 1e-6 * 4.0 / (b * b);
         let stiffness_period = match &fault {
             Some(f) => match f.member {
                 Member::Pinion => zp,
@@ -386,36 +415,73 @@ impl TabulatedMesh {
             },
             None => 1,
         };
-        let period = if errors.is_some() {
+        let period = if errors.is_some() || pitch.is_some() {
             let (a, b) = (u64::from(zp), u64::from(zg));
             (a / gcd(a, b) * b) as f64
         } else {
             f64::from(stiffness_period)
         };
         let k_lin: Vec<[f64; 2]> = k_tab.windows(2).map(|w| [w[0], w[1] - w[0]]).collect();
-        // Profile errors resampled onto the u grid (pinion ŝ = u/ε_α, gear ŝ = 1 − u/ε_α).
-        let resample = |pe: &ProfileErrors, t: usize, gear: bool| -> Vec<[f64; 2]> {
+        // The no-load separation of each tooth at the u grid's nodes: profile error (pinion
+        // ŝ = u/ε_α, gear ŝ = 1 − u/ε_α), tip relief at the contact point's roll distance on
+        // that wheel (pinion d = l, gear d = T − l), and the tooth's pitch deviation projected
+        // onto the line of action (r_b δθ = cos α_t times the arc on the reference circle).
+        let t_len = pair.line_of_action_m();
+        // Unclamped beyond ε_α: the last node then carries the relief's own continuation, so a
+        // linear relief is exact at the tip (the profile errors clamp ŝ themselves).
+        let node_l = |i: usize| l_a + i as f64 * du * p_bt;
+        let relief_p: Vec<f64> = (0..n_pts)
+            .map(|i| mods.0.relief_at(pair.pinion(), node_l(i)))
+            .collect();
+        let relief_g: Vec<f64> = (0..n_pts)
+            .map(|i| mods.1.relief_at(pair.gear(), t_len - node_l(i)))
+            .collect();
+        let cos_at = pair.transverse_pressure_angle_rad().cos();
+        let tooth_table = |pe: Option<&ProfileErrors>,
+                           pitch: Option<&PitchErrors>,
+                           relief: &[f64],
+                           t: usize,
+                           gear: bool|
+         -> Vec<[f64; 2]> {
+            let offset = pitch.map_or(0.0, |p| p.at(t) * cos_at);
             let e: Vec<f64> = (0..n_pts)
                 .map(|i| {
                     let sh = (i as f64 * du / eps_alpha).min(1.0);
-                    pe.at(t, if gear { 1.0 - sh } else { sh })
+                    let prof = pe.map_or(0.0, |pe| pe.at(t, if gear { 1.0 - sh } else { sh }));
+                    prof + relief[i] + offset
                 })
                 .collect();
             e.windows(2).map(|w| [w[0], w[1] - w[0]]).collect()
         };
         let (mut err_p, mut err_g) = (Vec::new(), Vec::new());
-        if let Some((ep, eg)) = &errors {
-            for t in 0..ep.teeth() {
-                err_p.extend(resample(ep, t, false));
+        if errors.is_some() || pitch.is_some() || relief {
+            let pe = errors.as_ref();
+            let pi = pitch.as_ref();
+            for t in 0..zp as usize {
+                err_p.extend(tooth_table(
+                    pe.map(|e| &e.0),
+                    pi.map(|p| &p.0),
+                    &relief_p,
+                    t,
+                    false,
+                ));
             }
-            for t in 0..eg.teeth() {
-                err_g.extend(resample(eg, t, true));
+            for t in 0..zg as usize {
+                err_g.extend(tooth_table(
+                    pe.map(|e| &e.1),
+                    pi.map(|p| &p.1),
+                    &relief_g,
+                    t,
+                    true,
+                ));
             }
         }
-        let has_errors = errors.is_some();
+        let has_errors = !err_p.is_empty() || crown_c != 0.0;
         let z_sums = [
             slices.z_m.iter().sum(),
             slices.z_m.iter().map(|z| z * z).sum(),
+            slices.z_m.iter().map(|z| z * z * z).sum(),
+            slices.z_m.iter().map(|z| z * z).fold(0.0, f64::max),
         ];
         let (pre_k, pre_ep, pre_eg) = if m_step > 0 {
             let m = m_step;
@@ -484,6 +550,8 @@ impl TabulatedMesh {
             pre_eg,
             fault,
             errors,
+            pitch,
+            crown_c,
             err_p,
             err_g,
             stiffness_period,
@@ -656,6 +724,41 @@ impl TabulatedMesh {
     /// The profile errors (pinion, gear), when switched on.
     pub fn profile_errors(&self) -> Option<&(ProfileErrors, ProfileErrors)> {
         self.errors.as_ref()
+    }
+
+    /// The pitch deviations (pinion, gear), when switched on.
+    pub fn pitch_errors(&self) -> Option<&(PitchErrors, PitchErrors)> {
+        self.pitch.as_ref()
+    }
+
+    /// The lead crowning of both wheels as the separation c z² it adds to a slice at axial
+    /// position z: c, m⁻¹ (0 without crowning).
+    pub fn crowning_coefficient(&self) -> f64 {
+        self.crown_c
+    }
+
+    /// The no-load separation of tooth pair `n` at roll position `u` (mesh cycles, clamped to
+    /// the path) and axial position `z_m`: profile errors, pitch deviations, tip relief and
+    /// crowning of both teeth, m (the per-slice `error_m` of [`Self::contacts_per_slice`]).
+    pub fn separation_m(&self, n: i64, u: f64, z_m: f64) -> f64 {
+        let crown = self.crown(z_m);
+        if self.err_p.is_empty() || !u.is_finite() {
+            return crown;
+        }
+        let tp = n.rem_euclid(i64::from(self.teeth.0)) as usize;
+        let tg = n.rem_euclid(i64::from(self.teeth.1)) as usize;
+        let x = u.clamp(0.0, self.eps_alpha) * self.inv_du;
+        let i = (x as usize).min(self.last - 1);
+        let fr = x - i as f64;
+        let [e1, d1] = self.err_p[tp * self.last + i];
+        let [e2, d2] = self.err_g[tg * self.last + i];
+        e1 + e2 + fr * (d1 + d2) + crown
+    }
+
+    /// The crowning separation of a slice at axial position z, m.
+    #[inline(always)]
+    fn crown(&self, z: f64) -> f64 {
+        self.crown_c * z * z
     }
 
     #[inline]
@@ -878,7 +981,7 @@ impl TabulatedMesh {
                     p.n,
                     j,
                     self.k_at(i, fr) * self.entry_fraction(p, j),
-                    p.error(i, fr),
+                    p.error(i, fr) + self.crown(self.z_m[j]),
                 );
             }
         });
@@ -1035,6 +1138,11 @@ impl TabulatedMesh {
                 }
             }
         });
+        if self.crown_c != 0.0 {
+            for c in out.iter_mut() {
+                c.error_m += self.crown(c.z_m);
+            }
+        }
     }
 
     /// The [`MeshMoments`] at `s` in one pass over the slices in contact (the hot path of the
@@ -1058,7 +1166,8 @@ impl TabulatedMesh {
                 self.removed_slices(fl, p.j0, p.j1, p.u0, |j| {
                     let (i, fr) = self.locate(p, j);
                     let k = self.k_at(i, fr) * self.entry_fraction(p, j);
-                    a.add(-k, self.z_m[j], p.error(i, fr));
+                    let z = self.z_m[j];
+                    a.add(-k, z, p.error(i, fr) + self.crown(z));
                 });
             }
         });
@@ -1166,7 +1275,9 @@ impl TabulatedMesh {
                 });
             }
         }
-        let e = if errors && a.k > 0.0 {
+        // Crowning adds c z_j² to every slice: Σ k_j c z_j² = c Σ k z² (exact, damage included).
+        e_acc += self.crown_c * a.kzz;
+        let e = if (errors || self.crown_c != 0.0) && a.k > 0.0 {
             e_acc / a.k
         } else {
             0.0
@@ -1251,20 +1362,22 @@ impl TabulatedMesh {
             let k = self.k_at(i, fr);
             let e = p.error(i, fr);
             let n = self.z_m.len() as f64;
-            let [sz, szz] = self.z_sums;
+            let [sz, szz, szzz, zz_max] = self.z_sums;
+            let c = self.crown_c;
             a.k += n * k;
             a.kz += k * sz;
             a.kzz += k * szz;
-            a.ke += n * k * e;
-            a.kze += k * sz * e;
-            a.e_max = a.e_max.max(e);
+            a.ke += n * k * e + c * k * szz;
+            a.kze += k * sz * e + c * k * szzz;
+            a.e_max = a.e_max.max(e + c * zz_max);
             return;
         }
         let (ja, jb) = self.fast_range(p);
         for j in (p.j0..ja).chain(jb.max(ja)..p.j1) {
             let (i, fr) = self.locate(p, j);
             let k = self.k_at(i, fr) * self.entry_fraction(p, j);
-            a.add(k, self.z_m[j], p.error(i, fr));
+            let z = self.z_m[j];
+            a.add(k, z, p.error(i, fr) + self.crown(z));
         }
         // (The prefix-sum bulk of aligned meshes is `moments_aligned`'s; this path serves the
         // per-slice coupling and unaligned tables.)
@@ -1277,7 +1390,7 @@ impl TabulatedMesh {
         if p.ep.is_empty() {
             for (t, &z) in zs.iter().enumerate() {
                 let [x, y] = self.k_lin[hi - t * m];
-                a.add(x + fr * y, z, 0.0);
+                a.add(x + fr * y, z, self.crown(z));
             }
         } else {
             for (t, &z) in zs.iter().enumerate() {
@@ -1285,7 +1398,7 @@ impl TabulatedMesh {
                 let [x, y] = self.k_lin[i];
                 let [e1, d1] = p.ep[i];
                 let [e2, d2] = p.eg[i];
-                a.add(x + fr * y, z, e1 + e2 + fr * (d1 + d2));
+                a.add(x + fr * y, z, e1 + e2 + fr * (d1 + d2) + self.crown(z));
             }
         }
     }

@@ -41,7 +41,9 @@ pub enum ErrorCoupling {
 /// | `path_points` | 256 | 8 ..= 100 000 (tabulation points along the path of contact) |
 /// | `mask_height_cells` | 100 | 2 ..= 10 000 (tooth-height cells of the damage mask) |
 /// | `profile_errors` | true | DIN 3962 profile errors on/off |
-/// | `seed` | 1 | seed of the profile errors |
+/// | `pitch_errors` | true | single and cumulative pitch deviations (ISO 1328-1 / DIN 3962) on/off |
+/// | `pitch_grade` | — | grade 1..=12 of the pitch deviations (absent: the gear section's `din_quality`) |
+/// | `seed` | 1 | seed of the profile and pitch errors |
 /// | `model` | `"pem"` | `"pem"` or `"iso6336"` |
 /// | `error_coupling` | `"equivalent"` | `"equivalent"` (stiffness-weighted mean) or `"per_slice"` |
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -59,7 +61,11 @@ pub struct StiffnessParams {
     pub mask_height_cells: usize,
     /// Include DIN 3962 profile errors (grade from the gear section).
     pub profile_errors: bool,
-    /// Seed of the profile errors (ChaCha8): one seed is one manufactured gear pair.
+    /// Include single and cumulative pitch deviations f_pt, F_p per wheel ([`crate::PitchErrors`]).
+    pub pitch_errors: bool,
+    /// Quality grade of the pitch deviations, 1..=12 (`None`: the gear section's `din_quality`).
+    pub pitch_grade: Option<u8>,
+    /// Seed of the profile and pitch errors (ChaCha8): one seed is one manufactured gear pair.
     pub seed: u64,
     /// The per-slice stiffness model.
     pub model: SliceModelKind,
@@ -76,6 +82,8 @@ impl Default for StiffnessParams {
             path_points: 256,
             mask_height_cells: 100,
             profile_errors: true,
+            pitch_errors: true,
+            pitch_grade: None,
             seed: 1,
             model: SliceModelKind::Pem,
             error_coupling: ErrorCoupling::Equivalent,
@@ -124,6 +132,14 @@ impl StiffnessParams {
                 format!("must be in 2..=10000, got {}", self.mask_height_cells),
             ));
         }
+        if let Some(g) = self.pitch_grade {
+            if !(1..=12).contains(&g) {
+                p.push(Problem::new(
+                    "pitch_grade",
+                    format!("must be a grade 1..=12, got {g}"),
+                ));
+            }
+        }
         if p.is_empty() {
             Ok(())
         } else {
@@ -149,6 +165,7 @@ mod tests {
             slices: 0,
             path_points: 2,
             mask_height_cells: 1,
+            pitch_grade: Some(0),
             ..StiffnessParams::default()
         };
         match p.validate() {
@@ -161,7 +178,8 @@ mod tests {
                         "poisson_ratio",
                         "slices",
                         "path_points",
-                        "mask_height_cells"
+                        "mask_height_cells",
+                        "pitch_grade"
                     ]
                 );
             }

@@ -64,12 +64,31 @@ fn moments_equal_the_sums_of_the_contacts() {
     let mut spur_params = GearPairParams::paper_rig();
     spur_params.helix_angle_deg = 0.0;
     let spur = spur_params.check().unwrap();
-    for (pair, name) in [(&helical, "helical"), (&spur, "spur")] {
+    // Tip relief on both wheels and crowning (per-slice separations along u and across z).
+    let mut modified = GearPairParams::paper_rig();
+    for (m, start_deg) in [
+        (&mut modified.pinion_modification, 30.0),
+        (&mut modified.gear_modification, 25.0),
+    ] {
+        m.tip_relief_um = 15.0;
+        m.tip_relief_start_roll_deg = Some(start_deg);
+        m.crowning_um = 6.0;
+    }
+    let modified_helical = modified.clone().check().unwrap();
+    modified.helix_angle_deg = 0.0;
+    let modified_spur = modified.check().unwrap();
+    for (pair, name) in [
+        (&helical, "helical"),
+        (&spur, "spur"),
+        (&modified_helical, "modified helical"),
+        (&modified_spur, "modified spur"),
+    ] {
         for coupling in [ErrorCoupling::Equivalent, ErrorCoupling::PerSlice] {
             for errors in [true, false] {
                 let params = StiffnessParams {
                     error_coupling: coupling,
                     profile_errors: errors,
+                    pitch_errors: errors,
                     ..StiffnessParams::default()
                 };
                 for state in ["healthy", "CT2", "BT3", "MT"] {

@@ -17,6 +17,7 @@ pub fn config_pair(name: &str) -> GearPair {
 pub fn ideal() -> StiffnessParams {
     StiffnessParams {
         profile_errors: false,
+        pitch_errors: false,
         ..StiffnessParams::default()
     }
 }
