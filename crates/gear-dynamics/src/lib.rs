@@ -37,13 +37,15 @@ pub mod modal;
 pub mod model;
 pub mod params;
 pub mod record;
+pub mod sensor;
 pub mod solve;
 
 pub use error::{DynError, Problem, Result};
 pub use geometry::PairGeometry;
 pub use model::{Bodies, MeshAverage, Model, Modes};
 pub use params::{DynamicsParams, Shaft, SimulationParams, SolverKind};
-pub use record::{Record, RecordMeta, RunInfo, simulate};
+pub use record::{Record, RecordMeta, RunInfo, SensorChannel, simulate};
+pub use sensor::{PathMode, ShaftTone, TransmissionParams};
 
 /// Version of this crate (recorded in run logs and fitted models).
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

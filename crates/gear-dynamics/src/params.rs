@@ -295,6 +295,9 @@ pub struct SimulationParams {
     pub speed_fluctuation_bandwidth_hz: f64,
     /// Seed of the noise and speed fluctuation.
     pub seed: u64,
+    /// The transmission path to a casing sensor and the non-gear content (off by default).
+    #[serde(skip_serializing_if = "crate::sensor::TransmissionParams::is_default")]
+    pub transmission: crate::sensor::TransmissionParams,
 }
 
 impl Default for SimulationParams {
@@ -320,6 +323,7 @@ impl Default for SimulationParams {
             speed_fluctuation_percent: 0.0,
             speed_fluctuation_bandwidth_hz: 0.5,
             seed: 1,
+            transmission: crate::sensor::TransmissionParams::default(),
         }
     }
 }
@@ -396,6 +400,9 @@ impl SimulationParams {
             &f("speed_fluctuation_bandwidth_hz"),
             self.speed_fluctuation_bandwidth_hz,
         );
+        if self.transmission.enabled {
+            self.transmission.collect_problems(self.sample_rate_hz, p);
+        }
         if self.sample_rate_hz.is_finite() && self.duration_s.is_finite() {
             let n = self.sample_rate_hz * self.duration_s;
             if n > 1e9 {

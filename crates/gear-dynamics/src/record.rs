@@ -86,11 +86,39 @@ pub struct Record {
     pub gms_n_per_m: Vec<f64>,
     /// Mesh force along the normal line of action at each sample, N.
     pub mesh_force_n: Vec<f64>,
+    /// The casing sensor behind the transmission path (`simulation.transmission`), if enabled.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor: Option<SensorChannel>,
     /// Metadata.
     pub meta: RecordMeta,
 }
 
+/// A named sensor channel (the wheel-centre accelerations through the transmission path, plus
+/// the non-gear content), g.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SensorChannel {
+    /// Channel name (`simulation.transmission.sensor`).
+    pub name: String,
+    /// Acceleration, g.
+    pub acceleration_g: Vec<f64>,
+}
+
 impl Record {
+    /// The channel called `name`: `vertical`, `horizontal`, `axial`, or the transmission
+    /// path's sensor.
+    pub fn channel(&self, name: &str) -> Option<&[f64]> {
+        match name {
+            "vertical" => Some(&self.vertical_g),
+            "horizontal" => Some(&self.horizontal_g),
+            "axial" => Some(&self.axial_g),
+            _ => self
+                .sensor
+                .as_ref()
+                .filter(|s| s.name == name)
+                .map(|s| s.acceleration_g.as_slice()),
+        }
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.vertical_g.len()
@@ -169,10 +197,32 @@ pub fn simulate(
         integrate(&rhs, sim, &y0, grid, &mut obs)?
     };
 
+    // The casing sensor sees the clean wheel-centre accelerations through the path; the
+    // measurement noise of `snr_db` is then added to it as to every channel.
+    let mut sensor = sim.transmission.enabled.then(|| {
+        let th_in: Vec<f64> = (0..n).map(|i| motor.angle(grid.t(i))).collect();
+        let th_out: Vec<f64> = th_in.iter().map(|t| t * inv_ratio).collect();
+        SensorChannel {
+            name: sim.transmission.sensor.clone(),
+            acceleration_g: crate::sensor::sensor_signal(
+                &sim.transmission,
+                sim.sample_rate_hz,
+                [&vert, &hor, &ax],
+                &crate::sensor::ShaftAngles {
+                    input: &th_in,
+                    output: &th_out,
+                },
+                sim.seed,
+            ),
+        }
+    });
     let mut rng = ChaCha8Rng::seed_from_u64(sim.seed);
     if let Some(snr) = sim.snr_db {
         for ch in [&mut vert, &mut hor, &mut ax] {
             add_noise(ch, snr, &mut rng);
+        }
+        if let Some(s) = sensor.as_mut() {
+            add_noise(&mut s.acceleration_g, snr, &mut rng);
         }
     }
 
@@ -213,6 +263,7 @@ pub fn simulate(
         speed_output_rps: sp_out,
         gms_n_per_m: gms,
         mesh_force_n: fm,
+        sensor,
         meta: RecordMeta {
             state: info.state.clone(),
             speed_rps: sim.speed_rps,
