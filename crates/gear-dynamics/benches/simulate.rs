@@ -3,12 +3,17 @@
 //! (the modal exponential integrator, `modal_step_s` = 3 µs, order 2: the step at which the
 //! first 30 GM harmonics have converged to < 1 %, see tests/convergence.rs). The realtime
 //! factor is simulated seconds (1 s recorded + 0.25 s transient) per wall second:
-//! 1.25 / median.
+//! 1.25 / median. `..._all` has every model addition on: pitch deviations (default), tip relief
+//! and crowning on both wheels, and the transmission path to a casing sensor with two modes,
+//! shaft and bearing tones and broadband noise.
 
 #![allow(clippy::expect_used)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gear_dynamics::{DynamicsParams, Model, PairGeometry, RunInfo, SimulationParams, simulate};
+use gear_dynamics::{
+    DynamicsParams, Model, PairGeometry, PathMode, RunInfo, Shaft, ShaftTone, SimulationParams,
+    TransmissionParams, simulate,
+};
 use gear_geom::{FaultCatalogue, GearPairParams};
 use mesh_stiffness::{StiffnessParams, TabulatedMesh};
 
@@ -36,6 +41,47 @@ fn bench(c: &mut Criterion) {
             b.iter(|| simulate(&model, &mesh, &sim, &RunInfo::default()).expect("simulate"))
         });
     }
+    // Everything on.
+    let mut modified = GearPairParams::paper_rig();
+    for (m, start_deg) in [
+        (&mut modified.pinion_modification, 30.0),
+        (&mut modified.gear_modification, 25.0),
+    ] {
+        m.tip_relief_um = 10.0;
+        m.tip_relief_start_roll_deg = Some(start_deg);
+        m.crowning_um = 5.0;
+    }
+    let modified = modified.check().expect("modified rig");
+    let mesh =
+        TabulatedMesh::new(&modified, &stiffness, cat.get("BT3").expect("BT3")).expect("mesh");
+    let mode = |f: f64, gv: f64, gh: f64| PathMode {
+        frequency_hz: f,
+        damping_ratio: 0.04,
+        gain_vertical: gv,
+        gain_horizontal: gh,
+        gain_axial: 0.1,
+    };
+    let tone = |order: f64, a: f64| ShaftTone {
+        shaft: Shaft::Input,
+        order,
+        amplitude_g: a,
+        phase_deg: 0.0,
+    };
+    let all = SimulationParams {
+        transmission: TransmissionParams {
+            enabled: true,
+            direct_vertical: 1.0,
+            modes: vec![mode(3200.0, 0.8, 0.2), mode(6500.0, 0.3, 0.5)],
+            shaft_tones: vec![tone(1.0, 0.05), tone(2.0, 0.02)],
+            bearing_tones: vec![tone(3.57, 0.02)],
+            noise_rms_g: 0.05,
+            ..TransmissionParams::default()
+        },
+        ..sim.clone()
+    };
+    g.bench_function("paper_helical_1s_45rps_BT3_all", |b| {
+        b.iter(|| simulate(&model, &mesh, &all, &RunInfo::default()).expect("simulate"))
+    });
     g.finish();
 }
 
