@@ -4,12 +4,10 @@
 //! tables, signals and plots. Every subcommand takes `--json` and then prints exactly one JSON
 //! object on stdout (on failure `{"error": "…"}`, with the exit code 1).
 
-mod bridge;
-mod campaign;
 mod cmd;
-mod config;
 mod output;
 mod plot;
+mod report;
 
 use clap::{Parser, Subcommand};
 

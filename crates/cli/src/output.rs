@@ -67,32 +67,11 @@ pub fn message(err: &anyhow::Error) -> String {
     msg
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file in the same folder, then a rename, so
-/// an interrupted run never leaves a partial file under the final name.
+/// Writes `bytes` to `path` atomically (gear-experiment's one write module: an exclusive
+/// random temporary file in the same folder, then a rename; the temporary file is removed on
+/// error).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty());
-    if let Some(dir) = dir {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    let name = path
-        .file_name()
-        .with_context(|| format!("{} has no file name", path.display()))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".{}.tmp", std::process::id()));
-    let tmp = match dir {
-        Some(d) => d.join(tmp_name),
-        None => std::path::PathBuf::from(tmp_name),
-    };
-    {
-        let mut f =
-            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-        f.write_all(bytes)
-            .and_then(|()| f.sync_all())
-            .with_context(|| format!("writing {}", tmp.display()))?;
-    }
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
+    gear_experiment::write::write_atomic(path, bytes)?;
     Ok(())
 }
 
@@ -102,14 +81,19 @@ pub fn write_csv(
     header: &[&str],
     rows: impl IntoIterator<Item = Vec<f64>>,
 ) -> anyhow::Result<()> {
-    let mut s = header.join(",");
-    s.push('\n');
+    let file = gear_experiment::write::AtomicFile::create(path)?;
+    let mut w = csv::Writer::from_writer(file);
+    w.write_record(header)
+        .with_context(|| format!("writing {}", path.display()))?;
     for row in rows {
-        let line: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
-        s.push_str(&line.join(","));
-        s.push('\n');
+        w.write_record(row.iter().map(|v| format!("{v:e}")))
+            .with_context(|| format!("writing {}", path.display()))?;
     }
-    write_atomic(path, s.as_bytes())
+    let file = w
+        .into_inner()
+        .map_err(|e| anyhow::anyhow!("writing {}: {}", path.display(), e.error()))?;
+    file.commit()?;
+    Ok(())
 }
 
 /// Writes a JSON value atomically, pretty-printed.

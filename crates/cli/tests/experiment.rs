@@ -103,7 +103,6 @@ fn reduced_campaign_table_shards_and_resume() {
         "evaluation.csv",
         "evaluation.json",
         "features.csv",
-        "features.json",
         "run-log.json",
     ] {
         assert!(single.join(f).exists(), "{f} missing");

@@ -1,17 +1,16 @@
 //! `gearlab experiment [CONFIG] --out DIR [--shard I/N]`: run a controlled-degradation
-//! campaign (see [`crate::campaign`]).
+//! campaign (gear-experiment's [`gear_experiment::campaign`]); this file parses arguments,
+//! draws the progress bar and the figures, and prints.
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::Instant;
 
+use gear_experiment::OutDir;
+use gear_experiment::campaign::config::CampaignConfig;
+use gear_experiment::campaign::plan::{Plan, Shard};
+use gear_experiment::campaign::run::{self, Progress, RunOptions, RunOutcome};
+use gear_experiment::campaign::{StoredCampaign, evaluate};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rayon::prelude::*;
 
-use crate::campaign::config::CampaignConfig;
-use crate::campaign::plan::{self, Case, Shard};
-use crate::campaign::{StoredCampaign, report, run, store};
 use crate::cmd::Ctx;
 use crate::output::Report;
 
@@ -32,158 +31,146 @@ pub struct Args {
     pub dry_run: bool,
 }
 
+struct Bar(ProgressBar);
+
+impl Progress for Bar {
+    fn start(&self, todo: usize) {
+        self.0.set_length(todo as u64);
+    }
+    fn case_done(&self, key: &str) {
+        self.0.set_message(key.to_string());
+        self.0.inc(1);
+    }
+    fn finish(&self) {
+        self.0.finish_and_clear();
+    }
+}
+
+fn bar(ctx: &Ctx) -> Bar {
+    let target = if ctx.json {
+        ProgressDrawTarget::hidden()
+    } else {
+        ProgressDrawTarget::stderr()
+    };
+    let b = ProgressBar::with_draw_target(Some(0), target);
+    b.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} cases, ETA {eta} {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    Bar(b)
+}
+
 /// Runs the subcommand.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
-    let started = Instant::now();
     let resolved = CampaignConfig::resolve(args.config.as_deref())?;
     let shard = match &args.shard {
         Some(s) => Shard::parse(s)?,
         None => Shard::from_slurm()?.unwrap_or(Shard::ALL),
     };
-    let cases = plan::cases(&resolved);
-    let mine: Vec<&Case> = cases.iter().filter(|c| shard.owns(c.index)).collect();
-    let shard_label = format!("{}/{}", shard.index + 1, shard.count);
+    let plan = Plan::new(&resolved);
+    let shard_label = shard.label();
     if args.dry_run {
         let json = serde_json::json!({
             "config": resolved.origin,
+            "catalogue": resolved.catalogue.origin,
             "variants": resolved.variants.iter().map(|v| v.label()).collect::<Vec<_>>(),
             "states": resolved.states,
-            "cases": cases.len(),
+            "cases": plan.len(),
             "shard": shard_label,
-            "shard_cases": mine.len(),
+            "shard_cases": plan.shard_len(shard),
         });
         let text = format!(
             "{}: {} variant(s), {} state(s), {} case(s); shard {shard_label} owns {}",
             resolved.origin,
             resolved.variants.len(),
             resolved.states.len(),
-            cases.len(),
-            mine.len()
+            plan.len(),
+            plan.shard_len(shard)
         );
         return Ok(Report::new(json, text));
     }
-
-    let out = args.out.clone();
+    let out = OutDir::create(&args.out)?;
+    let progress = bar(ctx);
+    let outcome = run::run(&resolved, &out, &RunOptions { shard }, &progress)?;
+    if !ctx.json {
+        if outcome.reused > 0 {
+            eprintln!(
+                "resumed: {} of {} case(s) were already done in {}",
+                outcome.reused,
+                outcome.shard_cases,
+                out.root().display()
+            );
+        }
+        for c in &outcome.recomputed_corrupt {
+            eprintln!("warning: recomputed a damaged case: {c}");
+        }
+    }
     let stored = StoredCampaign::of(&resolved)?;
-    stored.write(&out)?;
-
-    let mut todo = Vec::new();
-    for c in &mine {
-        if store::read_current(&out, c)?.is_none() {
-            todo.push(*c);
-        }
-    }
-    let reused = mine.len() - todo.len();
-    let bar = if ctx.json {
-        ProgressBar::with_draw_target(Some(todo.len() as u64), ProgressDrawTarget::hidden())
-    } else {
-        ProgressBar::with_draw_target(Some(todo.len() as u64), ProgressDrawTarget::stderr())
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} cases, ETA {eta} {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    if !ctx.json && reused > 0 {
-        eprintln!(
-            "resuming: {reused} of {} case(s) already done in {}",
-            mine.len(),
-            out.display()
-        );
-    }
-    let computed = AtomicUsize::new(0);
-    let failures: Mutex<Vec<String>> = Mutex::new(Vec::new());
-    todo.par_iter().for_each(|case| {
-        bar.set_message(case.key());
-        match run::compute_case(&resolved, case).and_then(|r| store::write(&out, &r)) {
-            Ok(()) => {
-                computed.fetch_add(1, Ordering::Relaxed);
-            }
-            Err(e) => {
-                if let Ok(mut f) = failures.lock() {
-                    f.push(format!("{}: {e:#}", case.key()));
-                }
-            }
-        }
-        bar.inc(1);
-    });
-    bar.finish_and_clear();
-    let computed = computed.into_inner();
-    let failures = failures.into_inner().unwrap_or_default();
-    append_log(
-        &out,
-        &stored,
-        &shard_label,
-        computed,
-        reused,
-        started.elapsed().as_secs_f64(),
-        &failures,
-    )?;
-    if !failures.is_empty() {
-        let n = failures.len();
-        let shown: Vec<String> = failures.into_iter().take(10).collect();
-        return Err(anyhow::anyhow!(
+    append_log(&out, &stored, &shard_label, &outcome)?;
+    if !outcome.failures.is_empty() {
+        let n = outcome.failures.len();
+        let shown: Vec<String> = outcome.failures.iter().take(10).cloned().collect();
+        anyhow::bail!(
             "{n} case(s) failed (the others are saved; rerun to retry):\n  {}",
             shown.join("\n  ")
-        ));
+        );
     }
-
-    // The report needs every case of the campaign (all shards).
-    let mut results = Vec::new();
-    let mut missing = 0usize;
-    for c in &cases {
-        match store::read_current(&out, c)? {
-            Some(r) => results.push(r),
-            None => missing += 1,
-        }
-    }
-    let wall_s = started.elapsed().as_secs_f64();
-    if missing > 0 {
+    if outcome.missing > 0 {
         let json = serde_json::json!({
-            "out": out.display().to_string(),
-            "wall_s": wall_s,
+            "out": out.root().display().to_string(),
+            "wall_s": outcome.wall_s,
             "shard": shard_label,
-            "computed": computed,
-            "reused": reused,
+            "computed": outcome.computed,
+            "reused": outcome.reused,
+            "recomputed_corrupt": outcome.recomputed_corrupt,
             "complete": false,
-            "missing_cases": missing,
+            "missing_cases": outcome.missing,
         });
         let text = format!(
-            "shard {shard_label}: computed {computed}, reused {reused}; {missing} case(s) of other shards missing — combine with `gearlab merge`"
+            "shard {shard_label}: computed {}, reused {}; {} case(s) of other shards missing — combine with `gearlab merge`",
+            outcome.computed, outcome.reused, outcome.missing
         );
-        return Ok(Report::new(json, text));
+        // A shard's partial result is a success when the missing cases belong to other shards.
+        if shard.count > 1 {
+            return Ok(Report::new(json, text));
+        }
+        anyhow::bail!("{text}");
     }
-    let table = report::write(&out, &resolved, &results)?;
-    let wall_s = started.elapsed().as_secs_f64();
+    let ev = evaluate::evaluate(&resolved, out.root(), &out)?;
+    evaluate::write_tables(&out, &ev)?;
+    crate::report::write(out.root(), &resolved, &ev)?;
+    let rows = ev.rows();
     let json = serde_json::json!({
-        "out": out.display().to_string(),
-        "wall_s": wall_s,
+        "out": out.root().display().to_string(),
+        "wall_s": outcome.wall_s,
         "shard": shard_label,
-        "computed": computed,
-        "reused": reused,
+        "computed": outcome.computed,
+        "reused": outcome.reused,
+        "recomputed_corrupt": outcome.recomputed_corrupt,
         "complete": true,
-        "table": table.json_rows(),
+        "table": rows,
     });
     let text = format!(
-        "{}\ncomputed {computed}, reused {reused} case(s) in {wall_s:.1} s; results in {}/summary.md",
-        table.text(),
-        out.display()
+        "{}\ncomputed {}, reused {} case(s) in {:.1} s; results in {}/summary.md",
+        crate::report::table_text(&rows),
+        outcome.computed,
+        outcome.reused,
+        outcome.wall_s,
+        out.root().display()
     );
     Ok(Report::new(json, text))
 }
 
 fn append_log(
-    out: &Path,
+    out: &OutDir,
     stored: &StoredCampaign,
     shard: &str,
-    computed: usize,
-    reused: usize,
-    wall_s: f64,
-    failures: &[String],
+    o: &RunOutcome,
 ) -> anyhow::Result<()> {
-    let path = out.join("run-log.json");
-    let mut log: Vec<serde_json::Value> = std::fs::read_to_string(&path)
+    let path: &Path = &out.root().join("run-log.json");
+    let mut log: Vec<serde_json::Value> = std::fs::read_to_string(path)
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok())
         .unwrap_or_default();
@@ -197,11 +184,14 @@ fn append_log(
         "seed": stored.config.campaign.seed,
         "shard": shard,
         "threads": rayon::current_num_threads(),
-        "computed": computed,
-        "reused": reused,
-        "failed": failures.len(),
-        "wall_s": wall_s,
+        "computed": o.computed,
+        "reused": o.reused,
+        "recomputed_corrupt": o.recomputed_corrupt.len(),
+        "stale_temps_removed": o.stale_temps_removed,
+        "failed": o.failures.len(),
+        "wall_s": o.wall_s,
         "versions": crate::cmd::version::versions(),
     }));
-    crate::output::write_json(&path, &serde_json::Value::Array(log))
+    out.write_json("run-log.json", &serde_json::Value::Array(log))?;
+    Ok(())
 }

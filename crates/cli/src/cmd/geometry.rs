@@ -3,12 +3,10 @@
 
 use std::path::PathBuf;
 
-use anyhow::anyhow;
-use gear_geom::{GearPair, GeomError, Wheel};
+use gear_geom::{GearPair, Wheel};
 use serde_json::json;
 
 use crate::cmd::Ctx;
-use crate::config::{DEFAULT_MODEL, ModelConfig, load_or_default};
 use crate::output::Report;
 use crate::plot::{Panel, Series, draw};
 
@@ -30,50 +28,9 @@ pub struct Args {
 }
 
 /// Loads the `[gear]` section of `config` (or the embedded default) and checks it.
-/// Errors name the file and the offending keys.
+/// Errors name the file and the offending keys with their lines.
 pub fn load_pair(config: Option<&std::path::Path>) -> anyhow::Result<(GearPair, String)> {
-    let (cfg, origin): (ModelConfig, String) = load_or_default(config, DEFAULT_MODEL)?;
-    match cfg.gear.check() {
-        Ok(pair) => Ok((pair, origin)),
-        Err(GeomError::Invalid(problems)) => {
-            let text = match config {
-                Some(p) => std::fs::read_to_string(p).unwrap_or_default(),
-                None => DEFAULT_MODEL.1.to_string(),
-            };
-            let list: Vec<String> = problems
-                .iter()
-                .map(|p| match key_line(&text, "gear", &p.field) {
-                    Some(line) => format!("{} (line {line}): {}", p.field, p.message),
-                    None => p.to_string(),
-                })
-                .collect();
-            Err(anyhow!(
-                "{origin}: [gear] invalid gear pair: {}",
-                list.join("; ")
-            ))
-        }
-        Err(e) => Err(anyhow!("{origin}: [gear] {e}")),
-    }
-}
-
-/// 1-based line of `key = …` inside the `[section]` table of a TOML text, if written there.
-fn key_line(text: &str, section: &str, key: &str) -> Option<usize> {
-    let header = format!("[{section}]");
-    let mut inside = false;
-    for (i, line) in text.lines().enumerate() {
-        let l = line.trim();
-        if l.starts_with('[') {
-            inside = l == header;
-            continue;
-        }
-        if inside
-            && let Some(rest) = l.strip_prefix(key)
-            && rest.trim_start().starts_with('=')
-        {
-            return Some(i + 1);
-        }
-    }
-    None
+    Ok(gear_experiment::config::load_pair(config)?)
 }
 
 fn wheel_json(w: &Wheel) -> serde_json::Value {

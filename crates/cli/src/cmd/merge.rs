@@ -3,7 +3,11 @@
 
 use std::path::PathBuf;
 
-use crate::campaign::{StoredCampaign, plan, report, store};
+use gear_experiment::OutDir;
+use gear_experiment::campaign::plan::Plan;
+use gear_experiment::campaign::store::{self, Found};
+use gear_experiment::campaign::{StoredCampaign, evaluate};
+
 use crate::cmd::Ctx;
 use crate::output::Report;
 
@@ -25,59 +29,87 @@ pub fn run(args: Args, _ctx: &Ctx) -> anyhow::Result<Report> {
     for d in &args.dirs[1..] {
         let other = StoredCampaign::read(d)?;
         if other.hash != first.hash {
-            return Err(anyhow::anyhow!(
+            anyhow::bail!(
                 "{} holds another campaign (hash {}) than {} (hash {}): refusing to mix them",
                 d.display(),
                 other.hash,
                 args.dirs[0].display(),
                 first.hash
-            ));
+            );
         }
     }
     let resolved = first.resolve()?;
-    let cases = plan::cases(&resolved);
-    let mut results = Vec::new();
+    let plan = Plan::new(&resolved);
+    let out = OutDir::create(&args.out)?;
+    let _lock = store::Lock::acquire(out.root())?;
     let mut missing = Vec::new();
-    for c in &cases {
+    let mut corrupt = Vec::new();
+    let mut n = 0usize;
+    first.write(&out)?;
+    for c in plan.iter() {
         let mut found = None;
         for d in &args.dirs {
-            if let Some(r) = store::read_current(d, c)? {
-                found = Some(r);
-                break;
+            match store::find(d, &c) {
+                Found::Current(r) => {
+                    found = Some(r);
+                    break;
+                }
+                Found::Corrupt(e) => corrupt.push(format!("{}: {e}", c.key())),
+                Found::Absent | Found::Stale => {}
             }
         }
         match found {
-            Some(r) => results.push(r),
+            Some(r) => {
+                if !args.dirs.iter().any(|d| d == out.root())
+                    || store::find(out.root(), &c).is_absent_or_bad()
+                {
+                    store::write(&out, &r)?;
+                }
+                n += 1;
+            }
             None => missing.push(c.key()),
         }
     }
-    if !missing.is_empty() {
-        let n = missing.len();
+    if !missing.is_empty() || !corrupt.is_empty() {
+        let nm = missing.len();
         missing.truncate(10);
-        return Err(anyhow::anyhow!(
-            "{n} case(s) missing from the shard folders (first: {}); run the missing shards first",
-            missing.join(", ")
-        ));
+        let mut msg = String::new();
+        if nm > 0 {
+            msg.push_str(&format!(
+                "{nm} case(s) missing from the shard folders (first: {}); run the missing shards first",
+                missing.join(", ")
+            ));
+        }
+        if !corrupt.is_empty() {
+            if !msg.is_empty() {
+                msg.push_str("; ");
+            }
+            let nc = corrupt.len();
+            corrupt.truncate(10);
+            msg.push_str(&format!(
+                "{nc} damaged case file(s): {}",
+                corrupt.join("; ")
+            ));
+        }
+        anyhow::bail!("{msg}");
     }
-    first.write(&args.out)?;
-    for r in &results {
-        store::write(&args.out, r)?;
-    }
-    let table = report::write(&args.out, &resolved, &results)?;
+    let ev = evaluate::evaluate(&resolved, out.root(), &out)?;
+    evaluate::write_tables(&out, &ev)?;
+    crate::report::write(out.root(), &resolved, &ev)?;
+    let rows = ev.rows();
     let json = serde_json::json!({
-        "out": args.out.display().to_string(),
+        "out": out.root().display().to_string(),
         "wall_s": started.elapsed().as_secs_f64(),
         "merged_from": args.dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>(),
-        "cases": results.len(),
-        "table": table.json_rows(),
+        "cases": n,
+        "table": rows,
     });
     Ok(Report::new(
         json,
         format!(
-            "{}\nmerged {} case(s) into {}",
-            table.text(),
-            results.len(),
-            args.out.display()
+            "{}\nmerged {n} case(s) into {}",
+            crate::report::table_text(&rows),
+            out.root().display()
         ),
     ))
 }

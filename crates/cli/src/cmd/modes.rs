@@ -3,12 +3,10 @@
 
 use std::path::PathBuf;
 
-use gear_dynamics::{Model, PairGeometry};
-use mesh_stiffness::{MeshModel, TabulatedMesh};
+use mesh_stiffness::MeshModel;
 use serde_json::json;
 
 use crate::cmd::Ctx;
-use crate::config::{DEFAULT_MODEL, ModelConfig, load_or_default};
 use crate::output::Report;
 
 /// Arguments of `gearlab modes`.
@@ -18,29 +16,12 @@ pub struct Args {
     pub config: Option<PathBuf>,
 }
 
-/// Builds the healthy model of a config: (pair, healthy mesh, model, origin).
-pub fn build_healthy(
-    config: Option<&std::path::Path>,
-) -> anyhow::Result<(
-    ModelConfig,
-    gear_geom::GearPair,
-    TabulatedMesh,
-    Model,
-    String,
-)> {
-    let (cfg, origin): (ModelConfig, String) = load_or_default(config, DEFAULT_MODEL)?;
-    let (pair, _) = crate::cmd::geometry::load_pair(config)?;
-    let mesh = TabulatedMesh::healthy(&pair, &cfg.stiffness)
-        .map_err(|e| anyhow::anyhow!("{origin}: [stiffness] {e}"))?;
-    let geom = PairGeometry::from_pair(&pair).map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
-    let model =
-        Model::new(&cfg.dynamics, geom, &mesh).map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
-    Ok((cfg, pair, mesh, model, origin))
-}
-
 /// Runs the subcommand.
 pub fn run(args: Args, _ctx: &Ctx) -> anyhow::Result<Report> {
-    let (_cfg, _pair, mesh, model, origin) = build_healthy(args.config.as_deref())?;
+    let sc = gear_experiment::Scenario::load(args.config.as_deref(), None)?;
+    let origin = sc.origin().to_string();
+    let mesh = sc.healthy_mesh();
+    let model = sc.model();
     let m = &model.modes;
     let modes: Vec<serde_json::Value> = m
         .frequencies_hz

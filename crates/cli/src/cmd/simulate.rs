@@ -6,9 +6,8 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, anyhow};
-use gear_dynamics::{Record, RunInfo, Shaft, simulate};
-use mesh_stiffness::TabulatedMesh;
+use anyhow::Context;
+use gear_dynamics::{Record, Shaft};
 use order_tracking::io::npy::encode_f64;
 use serde_json::json;
 
@@ -33,6 +32,10 @@ pub struct Args {
     /// Discarded start-up transient, s (overrides `simulation.transient_s`).
     #[arg(long)]
     pub transient_s: Option<f64>,
+    /// Fault catalogue (TOML); overrides the config's `catalogue` key (default: the
+    /// catalogue shipped with gearlab).
+    #[arg(long)]
+    pub catalogue: Option<PathBuf>,
     /// Seed (overrides `simulation.seed`).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -50,52 +53,24 @@ pub struct Args {
     pub plot: String,
 }
 
-/// FNV-1a 64-bit hash of a string, hex.
-pub fn hash_hex(s: &str) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in s.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    format!("{h:016x}")
-}
-
 /// Runs the subcommand.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
-    let (mut cfg, pair, healthy_mesh, model, origin) =
-        crate::cmd::modes::build_healthy(args.config.as_deref())?;
-    if let Some(s) = args.speed_rps {
-        cfg.simulation.speed_rps = s;
-    }
-    if let Some(t) = args.seconds {
-        cfg.simulation.duration_s = t;
-    }
-    if let Some(t) = args.transient_s {
-        cfg.simulation.transient_s = t;
-    }
-    if let Some(s) = args.seed {
-        cfg.simulation.seed = s;
-    }
-    cfg.simulation
-        .validate()
-        .map_err(|e| anyhow!("{origin}: {e}"))?;
-    let catalogue = gear_geom::FaultCatalogue::embedded()?;
-    let fault = catalogue
-        .get(&args.fault)
-        .ok_or_else(|| anyhow!("--fault {}: not in the fault catalogue", args.fault))?;
-    // The cycle-averaged system (modes, damping, preload) is the healthy assembly's; the state
-    // changes only the time-varying mesh.
-    let mesh = if fault.is_healthy() {
-        healthy_mesh
-    } else {
-        TabulatedMesh::new(&pair, &cfg.stiffness, fault).map_err(|e| anyhow!("{origin}: {e}"))?
-    };
+    let sc = gear_experiment::Scenario::load(args.config.as_deref(), args.catalogue.as_deref())?;
+    let origin = sc.origin().to_string();
+    let sim = sc.simulation(&gear_experiment::RunSpec {
+        speed_rps: args.speed_rps,
+        duration_s: args.seconds,
+        transient_s: args.transient_s,
+        seed: args.seed,
+    })?;
+    let fault = sc.state(&args.fault)?.clone();
+    let mut cfg = sc.loaded().config.clone();
+    cfg.simulation = sim;
     let resolved = serde_json::to_string(&cfg)?;
-    let config_hash = hash_hex(&resolved);
-    let info = RunInfo {
-        state: fault.name.clone(),
-        config_hash: config_hash.clone(),
-    };
+    let config_hash = gear_experiment::hash::hash_hex(&format!(
+        "{resolved}\ncatalogue={}",
+        sc.loaded().catalogue_source.hash()
+    ));
     if !ctx.json {
         eprintln!(
             "simulating {} s (+{} s transient) of {} at {} rps …",
@@ -106,13 +81,18 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         );
     }
     let started = Instant::now();
-    let rec =
-        simulate(&model, &mesh, &cfg.simulation, &info).map_err(|e| anyhow!("{origin}: {e}"))?;
+    let rec = sc.simulate(&fault.name, &cfg.simulation, &config_hash)?;
     let wall = started.elapsed().as_secs_f64();
     let stem = args
         .stem
         .clone()
         .unwrap_or_else(|| format!("{}-{}rps", fault.name, cfg.simulation.speed_rps));
+    if gear_experiment::write::safe_name(&stem) != stem {
+        anyhow::bail!(
+            "--stem {stem:?}: must be a plain file name (no path separators, no leading dot, no `..`), e.g. {:?}",
+            gear_experiment::write::safe_name(&stem)
+        );
+    }
     let sidecar = write_record(&args.out, &stem, &rec, &origin, &config_hash)?;
     write_json(
         &args.out.join(format!("{stem}.config.json")),

@@ -12,12 +12,12 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, anyhow, bail};
-use gear_geom::{FaultCatalogue, FaultState};
+use gear_experiment::ModelConfig;
+use gear_geom::FaultState;
 use mesh_stiffness::TabulatedMesh;
 use serde_json::json;
 
 use crate::cmd::Ctx;
-use crate::config::{DEFAULT_MODEL, ModelConfig, load_or_default};
 use crate::output::{Report, write_csv, write_json};
 use crate::plot::{Panel, Series, draw};
 
@@ -33,6 +33,10 @@ pub struct Args {
     /// Every state of the fault catalogue.
     #[arg(long)]
     pub all: bool,
+    /// Fault catalogue (TOML); overrides the config's `catalogue` key (default: the
+    /// catalogue shipped with gearlab).
+    #[arg(long)]
+    pub catalogue: Option<PathBuf>,
     /// Samples over one gear revolution.
     #[arg(long, default_value_t = 4096)]
     pub points: usize,
@@ -61,14 +65,13 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     if !matches!(args.format.as_str(), "svg" | "png") {
         bail!("--format must be svg or png, got {:?}", args.format);
     }
-    let (cfg, origin): (ModelConfig, String) =
-        load_or_default(args.config.as_deref(), DEFAULT_MODEL)?;
-    let (pair, _) = crate::cmd::geometry::load_pair(args.config.as_deref())?;
+    let loaded =
+        gear_experiment::LoadedModel::load(args.config.as_deref(), args.catalogue.as_deref())?;
+    let cfg = loaded.config.clone();
+    let origin = loaded.origin.clone();
+    let pair = loaded.pair()?;
     let params = cfg.stiffness.clone();
-    params
-        .validate()
-        .map_err(|e| anyhow!("{origin}: [stiffness] {e}"))?;
-    let catalogue = FaultCatalogue::embedded()?;
+    let catalogue = loaded.catalogue.clone();
     let healthy = catalogue
         .states()
         .iter()

@@ -1,6 +1,6 @@
 //! The one place where the physics model's output meets the signal-processing input: a
 //! simulated [`gear_dynamics::Record`] as an order-tracking [`Measurement`] with its [`Rig`].
-//! (The library crates stay independent of each other; only the CLI sees both.)
+//! (The library crates stay independent of each other; only gear-experiment sees both.)
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

@@ -1,0 +1,358 @@
+//! Issue #12's campaign defects through the real binary: each one fails before any work with a
+//! message naming the key, or gives the right table; a second campaign into the same folder is
+//! refused; a corrupt case is caught on resume and on merge.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may unwrap
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_gearlab"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("gearlab-guard-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A tiny campaign: 3 states at one speed, short records.
+fn tiny(extra_campaign: &str, extra: &str) -> String {
+    format!(
+        r#"
+[campaign]
+name = "tiny"
+speeds_rps = [45.0]
+states = ["healthy", "BT3", "MT"]
+records_per_state = 1
+healthy_records = 4
+seconds_per_record = 0.2
+revs_per_block = 2
+seed = 3
+train_fraction = 0.75
+{extra_campaign}
+
+[overrides]
+"simulation.transient_s" = 0.05
+"stiffness.slices" = 20
+{extra}
+"#
+    )
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Runs `gearlab ARGS --json`; returns (success, JSON).
+fn run(args: &[&str]) -> (bool, serde_json::Value) {
+    let out = bin().args(args).arg("--json").output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let v = serde_json::from_str(&stdout)
+        .unwrap_or_else(|e| panic!("not one JSON object ({e}): {stdout}"));
+    (out.status.success(), v)
+}
+
+fn fails_naming(cfg: &Path, out: &Path, needles: &[&str]) {
+    let (ok, v) = run(&[
+        "experiment",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok, "accepted: {v}");
+    let msg = v["error"].as_str().unwrap();
+    for n in needles {
+        assert!(msg.contains(n), "{n:?} not named in: {msg}");
+    }
+    assert!(
+        !out.exists(),
+        "work started (output folder created) despite: {msg}"
+    );
+    // The dry run refuses it too.
+    let (ok, _) = run(&["experiment", cfg.to_str().unwrap(), "--dry-run"]);
+    assert!(!ok, "--dry-run accepted what the run refuses");
+}
+
+#[test]
+fn bad_plans_fail_before_work_naming_the_key() {
+    let dir = tmp("plans");
+    let out = dir.join("out");
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "dup-speed",
+            tiny("", "").replace("[45.0]", "[45.0, 45.0]"),
+            vec!["campaign.speeds_rps[1]", "45rps"],
+        ),
+        (
+            "dup-speed-rounded",
+            tiny("", "").replace("[45.0]", "[45.0, 45.0000001]"),
+            vec!["campaign.speeds_rps[1]"],
+        ),
+        (
+            "dup-state",
+            tiny("", "").replace("\"BT3\", \"MT\"]", "\"MT\", \"MT\"]"),
+            vec!["campaign.states[2]", "twice"],
+        ),
+        (
+            "sweep-speed",
+            tiny("", "\n[sweep]\n\"simulation.speed_rps\" = [10.0, 20.0]\n"),
+            vec!["sweep.simulation.speed_rps", "campaign.speeds_rps"],
+        ),
+        (
+            "huge-record",
+            tiny("", "").replace("seconds_per_record = 0.2", "seconds_per_record = 1e9"),
+            vec!["campaign.seconds_per_record", "samples"],
+        ),
+        (
+            "huge-block",
+            tiny("", "").replace("revs_per_block = 2", "revs_per_block = 1000000000"),
+            vec!["campaign.speeds_rps[0]", "revs_per_block"],
+        ),
+        (
+            "slow",
+            tiny("", "").replace("[45.0]", "[1e-6]"),
+            vec!["campaign.speeds_rps[0]", "gear revolutions"],
+        ),
+        (
+            "short",
+            tiny("", "").replace("seconds_per_record = 0.2", "seconds_per_record = 0.001"),
+            vec!["campaign.speeds_rps[0]", "gear revolutions"],
+        ),
+        (
+            "long-transient",
+            tiny("", "").replace(
+                "\"simulation.transient_s\" = 0.05",
+                "\"simulation.transient_s\" = 1e9",
+            ),
+            vec!["samples"],
+        ),
+        (
+            "aliased",
+            tiny("", "").replace("[45.0]", "[5000.0]"),
+            vec!["campaign.speeds_rps[0]", "alias"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        let cfg = write(&dir, &format!("{name}.toml"), &text);
+        fails_naming(&cfg, &out, &needles);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn dry_run_counts_ten_million_cases_arithmetically() {
+    let dir = tmp("dry");
+    let text = tiny("", "").replace("healthy_records = 4", "healthy_records = 9999998");
+    let cfg = write(&dir, "big.toml", &text);
+    let (ok, v) = run(&[
+        "experiment",
+        cfg.to_str().unwrap(),
+        "--dry-run",
+        "--shard",
+        "3/4",
+    ]);
+    assert!(ok, "{v}");
+    // 9 999 998 healthy + 1 BT3 + 1 MT = 10^7 cases; shard 3 of 4 owns every 4th from index 2.
+    assert_eq!(v["cases"], 10_000_000);
+    assert_eq!(v["shard_cases"], 2_500_000);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn store_refuses_other_campaigns_and_catches_corruption() {
+    let dir = tmp("store");
+    let cfg = write(&dir, "a.toml", &tiny("", ""));
+    let out = dir.join("out");
+    let (ok, first) = run(&[
+        "experiment",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{first}");
+    assert_eq!(first["complete"], true);
+    let table = first["table"].clone();
+
+    // Another campaign into the same folder is refused, naming the one already there.
+    let other = write(
+        &dir,
+        "b.toml",
+        &tiny("", "").replace("seed = 3", "seed = 4"),
+    );
+    let (ok, v) = run(&[
+        "experiment",
+        other.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok, "{v}");
+    let msg = v["error"].as_str().unwrap();
+    assert!(
+        msg.contains("another campaign") && msg.contains("tiny"),
+        "{msg}"
+    );
+
+    // A held lock (a live process: this test's own pid) makes a second run fail clearly.
+    let lock = out.join(".gearlab.lock");
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
+    std::fs::write(&lock, format!("{} {}\n", std::process::id(), host.trim())).unwrap();
+    let (ok, v) = run(&[
+        "experiment",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok, "{v}");
+    assert!(
+        v["error"]
+            .as_str()
+            .unwrap()
+            .contains("another gearlab campaign is running"),
+        "{v}"
+    );
+    // A lock left by a dead process (pid far above pid_max) is taken over.
+    std::fs::write(&lock, format!("4294967 {}\n", host.trim())).unwrap();
+
+    // One flipped bit in a cached SA: resume recomputes exactly that case, same table.
+    let npy = out.join("cases/v0/45rps/BT3/r000.sa.npy");
+    let mut bytes = std::fs::read(&npy).unwrap();
+    let last = bytes.len() - 3;
+    bytes[last] ^= 0x10;
+    std::fs::write(&npy, &bytes).unwrap();
+    // A stale temp file of a killed run is removed.
+    std::fs::write(
+        out.join("cases/.r009.json.0123456789abcdef.gearlab-tmp"),
+        b"x",
+    )
+    .unwrap();
+    let (ok, v) = run(&[
+        "experiment",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{v}");
+    assert_eq!(v["computed"], 1, "{v}");
+    let bad = v["recomputed_corrupt"].as_array().unwrap();
+    assert_eq!(bad.len(), 1, "{v}");
+    assert!(bad[0].as_str().unwrap().contains("BT3/r000"), "{v}");
+    assert_eq!(v["table"], table, "recomputed case changed the table");
+    assert!(
+        !out.join("cases/.r009.json.0123456789abcdef.gearlab-tmp")
+            .exists()
+    );
+    assert!(!lock.exists(), "lock left behind");
+
+    // Merge names a damaged case file instead of calling it missing.
+    std::fs::write(&npy, &bytes).unwrap();
+    let (ok, v) = run(&[
+        "merge",
+        out.to_str().unwrap(),
+        "--out",
+        dir.join("m").to_str().unwrap(),
+    ]);
+    assert!(!ok, "{v}");
+    let msg = v["error"].as_str().unwrap();
+    assert!(
+        msg.contains("r000.sa.npy") && msg.contains("checksum"),
+        "{msg}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn user_catalogue_state_runs_through_stiffness_simulate_and_experiment() {
+    let dir = tmp("catalogue");
+    let cat = write(
+        &dir,
+        "faults.toml",
+        r#"
+[[state]]
+name = "healthy"
+member = "gear"
+tooth = 0
+
+[[state]]
+name = "TIP20"
+member = "gear"
+tooth = 0
+description = "a user's tip loss of 20 % over the whole face"
+damage = { kind = "tip_loss", height_fraction = 0.2 }
+"#,
+    );
+    let c = cat.to_str().unwrap();
+    let (ok, v) = run(&["stiffness", "--catalogue", c, "--fault", "TIP20"]);
+    assert!(ok, "{v}");
+    let s = v.to_string();
+    assert!(s.contains("TIP20"), "{s}");
+    let out = dir.join("sim");
+    let (ok, v) = run(&[
+        "simulate",
+        "--catalogue",
+        c,
+        "--fault",
+        "TIP20",
+        "--seconds",
+        "0.05",
+        "--transient-s",
+        "0.02",
+        "--plot",
+        "none",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{v}");
+    assert_eq!(v["state"], "TIP20");
+    // Unknown in the shipped catalogue: the error lists the catalogue used.
+    let (ok, v) = run(&[
+        "simulate",
+        "--fault",
+        "TIP20",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(v["error"].as_str().unwrap().contains("TIP20"), "{v}");
+
+    let text = tiny("catalogue = \"faults.toml\"", "").replace("\"BT3\", \"MT\"", "\"TIP20\"");
+    let cfg = write(&dir, "c.toml", &text);
+    let eo = dir.join("exp");
+    let (ok, v) = run(&[
+        "experiment",
+        cfg.to_str().unwrap(),
+        "--out",
+        eo.to_str().unwrap(),
+    ]);
+    assert!(ok, "{v}");
+    let states: Vec<String> = v["table"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["state"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(states, ["healthy", "TIP20"]);
+    // Editing the catalogue changes every case's hash: nothing stale is reused.
+    let edited = std::fs::read_to_string(&cat)
+        .unwrap()
+        .replace("height_fraction = 0.2", "height_fraction = 0.3");
+    std::fs::write(&cat, edited).unwrap();
+    let eo2 = dir.join("exp2");
+    let (ok, v2) = run(&[
+        "experiment",
+        cfg.to_str().unwrap(),
+        "--out",
+        eo2.to_str().unwrap(),
+    ]);
+    assert!(ok, "{v2}");
+    let gms = |v: &serde_json::Value| v["table"][1]["gms_mean_n_per_m"].as_f64().unwrap();
+    assert!(
+        gms(&v2) < gms(&v),
+        "a larger tip loss must lower the mean GMS"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

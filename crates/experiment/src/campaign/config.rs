@@ -1,0 +1,590 @@
+//! The campaign config (`configs/paper-campaign.toml`): one TOML file describes a whole
+//! controlled-degradation experiment. [`CampaignConfig::resolve`] lists every problem before
+//! any work starts.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{CatalogueSource, DEFAULT_MODEL, LoadedModel, ModelConfig};
+use crate::error::{Error, Problem, Result};
+
+/// The embedded default campaign (name, text).
+pub const DEFAULT_CAMPAIGN: (&str, &str) = (
+    "paper-campaign.toml (embedded)",
+    include_str!("../../configs/paper-campaign.toml"),
+);
+
+/// A campaign file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignConfig {
+    /// What to run.
+    pub campaign: CampaignSection,
+    /// Single values set in the model config for every case: a dotted key of the model config
+    /// (`simulation.snr_db = 20.0`) mapped to its value.
+    #[serde(default)]
+    pub overrides: BTreeMap<String, toml::Value>,
+    /// Values to sweep: a dotted key of the model config (`simulation.snr_db`,
+    /// `stiffness.slices`, `gear.face_width_mm`, …) mapped to the list of values it takes. The
+    /// cases are the Cartesian product of all lists (each combination is a *variant*).
+    #[serde(default)]
+    pub sweep: BTreeMap<String, Vec<toml::Value>>,
+}
+
+/// The `[campaign]` section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignSection {
+    /// Name, used in the summary.
+    pub name: String,
+    /// Model config file, relative to the campaign file; absent: the embedded paper rig.
+    #[serde(default)]
+    pub model_config: Option<PathBuf>,
+    /// Fault catalogue file, relative to the campaign file; absent: the model config's
+    /// `catalogue`, else the catalogue shipped in gear-geom.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub catalogue: Option<PathBuf>,
+    /// Input (pinion) shaft speeds, rev/s.
+    pub speeds_rps: Vec<f64>,
+    /// Health states from the fault catalogue; absent: every state of the catalogue.
+    #[serde(default)]
+    pub states: Option<Vec<String>>,
+    /// Records simulated per faulty state and speed.
+    pub records_per_state: usize,
+    /// Healthy records per speed (split into training and test).
+    pub healthy_records: usize,
+    /// Simulated duration of each record after the discarded transient, s.
+    pub seconds_per_record: f64,
+    /// Gear revolutions per synchronous-average block (the paper segments records into
+    /// intervals); absent: one SA per record.
+    #[serde(default)]
+    pub revs_per_block: Option<usize>,
+    /// Master seed: noise and speed fluctuation of every record derive from it.
+    pub seed: u64,
+    /// Fraction of the healthy records used for training (the paper: 0.9).
+    #[serde(default = "default_train_fraction")]
+    pub train_fraction: f64,
+    /// Sensor channel analysed (`vertical`, `horizontal`, `axial`).
+    #[serde(default = "default_channel")]
+    pub channel: String,
+}
+
+fn default_train_fraction() -> f64 {
+    0.9
+}
+fn default_channel() -> String {
+    "vertical".to_string()
+}
+
+/// A variant of the model: one combination of the swept values.
+#[derive(Debug, Clone)]
+pub struct Variant {
+    /// Index in the Cartesian product.
+    pub index: usize,
+    /// `key=value` pairs, empty for a campaign without sweeps.
+    pub assignments: Vec<(String, toml::Value)>,
+    /// The model config with the assignments applied.
+    pub model: ModelConfig,
+    /// The model config as TOML text (resolved), for the output folder and the hash.
+    pub model_toml: String,
+}
+
+impl Variant {
+    /// A short label: `snr_db=20,slices=40` or `base`.
+    pub fn label(&self) -> String {
+        if self.assignments.is_empty() {
+            return "base".to_string();
+        }
+        self.assignments
+            .iter()
+            .map(|(k, v)| {
+                let short = k.rsplit('.').next().unwrap_or(k);
+                format!("{short}={}", v.to_string().trim_matches('"'))
+            })
+            .collect::<Vec<_>>()
+            .join(",")
+    }
+
+    /// The variant's model as a [`LoadedModel`] with the campaign's catalogue.
+    pub fn loaded(&self, origin: &str, catalogue: &CatalogueSource) -> Result<LoadedModel> {
+        LoadedModel::with_catalogue(
+            &format!("variant {} of {origin}", self.index),
+            &self.model_toml,
+            self.model.clone(),
+            catalogue.clone(),
+        )
+    }
+}
+
+/// A campaign after loading: the config, where it came from, the catalogue, the states and
+/// the model's variants.
+#[derive(Debug, Clone)]
+pub struct Resolved {
+    /// The campaign config as parsed.
+    pub config: CampaignConfig,
+    /// Where it came from (file path or the embedded name).
+    pub origin: String,
+    /// The fault catalogue (its text is part of every case's hash).
+    pub catalogue: CatalogueSource,
+    /// Health states in catalogue order.
+    pub states: Vec<String>,
+    /// Every variant of the model.
+    pub variants: Vec<Variant>,
+}
+
+/// Keys of the model config that the campaign itself sets per case: sweeping or overriding
+/// them would be silently ignored, so they are refused with the campaign key to use instead.
+const CAMPAIGN_OWNED: [(&str, &str); 4] = [
+    ("simulation.speed_rps", "campaign.speeds_rps"),
+    ("simulation.duration_s", "campaign.seconds_per_record"),
+    ("simulation.seed", "campaign.seed"),
+    ("catalogue", "campaign.catalogue"),
+];
+
+impl CampaignConfig {
+    /// Loads a campaign from `path` or the embedded default, resolves the model, catalogue
+    /// and sweep, and checks everything; every problem is listed in the error.
+    pub fn resolve(path: Option<&Path>) -> Result<Resolved> {
+        let (config, origin): (CampaignConfig, String) =
+            crate::config::load_or_default(path, DEFAULT_CAMPAIGN)?;
+        let base_dir = path.and_then(Path::parent).map(Path::to_path_buf);
+        config.resolve_with(&origin, base_dir.as_deref())
+    }
+
+    /// Resolves a parsed campaign; relative paths are taken from `base_dir`.
+    pub fn resolve_with(self, origin: &str, base_dir: Option<&Path>) -> Result<Resolved> {
+        let config = self;
+        let join = |p: &Path| match base_dir {
+            Some(d) if p.is_relative() => d.join(p),
+            _ => p.to_path_buf(),
+        };
+        let mut problems = Vec::new();
+        let (model_text, model_origin, model_dir) = match &config.campaign.model_config {
+            Some(p) => {
+                let full = join(p);
+                let dir = full.parent().map(Path::to_path_buf);
+                match std::fs::read_to_string(&full) {
+                    Ok(t) => (t, full.display().to_string(), dir),
+                    Err(e) => {
+                        problems.push(Problem::new(
+                            "campaign.model_config",
+                            format!("cannot read {}: {e}", full.display()),
+                        ));
+                        (String::new(), full.display().to_string(), dir)
+                    }
+                }
+            }
+            None => (
+                DEFAULT_MODEL.1.to_string(),
+                DEFAULT_MODEL.0.to_string(),
+                None,
+            ),
+        };
+        let c = &config.campaign;
+        if c.name.trim().is_empty() {
+            problems.push(Problem::new("campaign.name", "must not be empty"));
+        }
+        if c.speeds_rps.is_empty() {
+            problems.push(Problem::new(
+                "campaign.speeds_rps",
+                "needs at least one speed",
+            ));
+        }
+        for (i, s) in c.speeds_rps.iter().enumerate() {
+            if !(s.is_finite() && *s > 0.0) {
+                problems.push(Problem::new(
+                    format!("campaign.speeds_rps[{i}]"),
+                    format!("speed {s} must be positive"),
+                ));
+            }
+            // Speeds name the case folders (`45rps`): two speeds with one folder would share
+            // (and overwrite) their records.
+            if let Some(j) = c.speeds_rps[..i]
+                .iter()
+                .position(|o| super::plan::fmt_speed(*o) == super::plan::fmt_speed(*s))
+            {
+                problems.push(Problem::new(
+                    format!("campaign.speeds_rps[{i}]"),
+                    format!(
+                        "speed {s} duplicates speeds_rps[{j}] = {} (both are folder {}rps)",
+                        c.speeds_rps[j],
+                        super::plan::fmt_speed(*s)
+                    ),
+                ));
+            }
+        }
+        if c.records_per_state == 0 {
+            problems.push(Problem::new(
+                "campaign.records_per_state",
+                "must be at least 1",
+            ));
+        }
+        if c.healthy_records < 3 {
+            problems.push(Problem::new(
+                "campaign.healthy_records",
+                "needs at least 3 (2 to train a standardisation, 1 to test)",
+            ));
+        }
+        if !(c.seconds_per_record.is_finite() && c.seconds_per_record > 0.0) {
+            problems.push(Problem::new(
+                "campaign.seconds_per_record",
+                "must be positive",
+            ));
+        }
+        if c.revs_per_block == Some(0) {
+            problems.push(Problem::new(
+                "campaign.revs_per_block",
+                "must be at least 1",
+            ));
+        }
+        if !(c.train_fraction > 0.0 && c.train_fraction < 1.0) {
+            problems.push(Problem::new(
+                "campaign.train_fraction",
+                "must lie strictly between 0 and 1",
+            ));
+        }
+        if !["vertical", "horizontal", "axial"].contains(&c.channel.as_str()) {
+            problems.push(Problem::new(
+                "campaign.channel",
+                format!(
+                    "unknown channel {:?} (vertical, horizontal, axial)",
+                    c.channel
+                ),
+            ));
+        }
+        let base: toml::Table = match toml::from_str(&model_text) {
+            Ok(t) => t,
+            Err(e) => {
+                problems.push(Problem::new(
+                    "campaign.model_config",
+                    format!("{model_origin}: {}", e.to_string().trim_end()),
+                ));
+                toml::Table::new()
+            }
+        };
+        // The catalogue: the campaign's, else the model config's, else the shipped one.
+        let catalogue = match (&c.catalogue, base.get("catalogue").and_then(|v| v.as_str())) {
+            (Some(p), _) => CatalogueSource::file(&join(p)).map_err(|e| ("campaign.catalogue", e)),
+            (None, Some(rel)) => {
+                let p = PathBuf::from(rel);
+                let full = match &model_dir {
+                    Some(d) if p.is_relative() => d.join(p),
+                    _ => p,
+                };
+                CatalogueSource::file(&full).map_err(|e| ("catalogue (model config)", e))
+            }
+            (None, None) => Ok(CatalogueSource::embedded()),
+        };
+        let (catalogue, parsed) = match catalogue {
+            Ok(src) => match src.parse() {
+                Ok(cat) => (src, Some(cat)),
+                Err(e) => {
+                    problems.push(Problem::new("campaign.catalogue", e.to_string()));
+                    (src, None)
+                }
+            },
+            Err((key, e)) => {
+                problems.push(Problem::new(key, e.to_string()));
+                (CatalogueSource::embedded(), None)
+            }
+        };
+        let mut states = Vec::new();
+        if let Some(cat) = &parsed {
+            let all: Vec<String> = cat.states().iter().map(|s| s.name.clone()).collect();
+            match &c.states {
+                None => states = all.clone(),
+                Some(list) => {
+                    if list.is_empty() {
+                        problems.push(Problem::new("campaign.states", "needs at least one state"));
+                    }
+                    for (i, name) in list.iter().enumerate() {
+                        match cat.get(name) {
+                            Some(s) => {
+                                if states.iter().any(|o: &String| o == &s.name) {
+                                    problems.push(Problem::new(
+                                        format!("campaign.states[{i}]"),
+                                        format!("state {name:?} is listed twice"),
+                                    ));
+                                } else {
+                                    states.push(s.name.clone());
+                                }
+                            }
+                            None => problems.push(Problem::new(
+                                format!("campaign.states[{i}]"),
+                                format!(
+                                    "unknown fault {name:?}; {} has {}",
+                                    catalogue.origin,
+                                    all.join(", ")
+                                ),
+                            )),
+                        }
+                    }
+                }
+            }
+            if !states.iter().any(|s| s.eq_ignore_ascii_case("healthy")) {
+                problems.push(Problem::new(
+                    "campaign.states",
+                    "must include \"healthy\" (the detectors train on it)",
+                ));
+            }
+        }
+        for (key, section) in config
+            .overrides
+            .keys()
+            .map(|k| (k, "overrides"))
+            .chain(config.sweep.keys().map(|k| (k, "sweep")))
+        {
+            if let Some((_, instead)) = CAMPAIGN_OWNED.iter().find(|(k, _)| k == key) {
+                problems.push(Problem::new(
+                    format!("{section}.{key}"),
+                    format!(
+                        "set per case by the campaign (it would be ignored): use {instead} instead"
+                    ),
+                ));
+            }
+        }
+        // A key may be overridden or swept when setting it gives a valid model config: the
+        // model's `deny_unknown_fields` rejects keys that do not exist, and wrong types.
+        let try_key = |table: &toml::Table, key: &str, value: &toml::Value| -> Option<String> {
+            let mut t = table.clone();
+            set_key(&mut t, key, value.clone());
+            let text = toml::to_string(&t).ok()?;
+            match toml::from_str::<ModelConfig>(&text) {
+                Ok(_) => None,
+                Err(e) if e.to_string().contains("unknown field") => Some(
+                    "no such key in the model config (dotted model keys, e.g. simulation.snr_db)"
+                        .to_string(),
+                ),
+                Err(e) => Some(format!("value {value} does not fit: {}", e.message())),
+            }
+        };
+        let mut base = base;
+        let base_ok = toml::to_string(&base)
+            .ok()
+            .is_some_and(|t| toml::from_str::<ModelConfig>(&t).is_ok());
+        for (key, value) in &config.overrides {
+            match try_key(&base, key, value) {
+                Some(msg) if base_ok => {
+                    problems.push(Problem::new(format!("overrides.{key}"), msg))
+                }
+                _ => set_key(&mut base, key, value.clone()),
+            }
+        }
+        for (key, values) in &config.sweep {
+            if values.is_empty() {
+                problems.push(Problem::new(
+                    format!("sweep.{key}"),
+                    "empty list: nothing to sweep",
+                ));
+            }
+            for (i, v) in values.iter().enumerate() {
+                if values[..i].contains(v) {
+                    problems.push(Problem::new(
+                        format!("sweep.{key}[{i}]"),
+                        format!("value {v} is listed twice"),
+                    ));
+                }
+                if let Some(msg) = try_key(&base, key, v)
+                    && base_ok
+                {
+                    problems.push(Problem::new(format!("sweep.{key}"), msg));
+                    break;
+                }
+            }
+        }
+        // The base model itself, with the first speed the campaign will use.
+        if base_ok && problems.is_empty() {
+            let text = toml::to_string(&base).unwrap_or_default();
+            if let Ok(m) = toml::from_str::<ModelConfig>(&text) {
+                for p in m.problems(None) {
+                    problems.push(Problem::new(format!("model.{}", p.key), p.message));
+                }
+            }
+        } else if !base_ok && problems.is_empty() {
+            let text = toml::to_string(&base).unwrap_or_default();
+            if let Err(e) = toml::from_str::<ModelConfig>(&text) {
+                problems.push(Problem::new(
+                    "campaign.model_config",
+                    format!("{model_origin}: {}", e.to_string().trim_end()),
+                ));
+            }
+        }
+        let mut variants = Vec::new();
+        if problems.is_empty() {
+            let keys: Vec<&String> = config.sweep.keys().collect();
+            let lists: Vec<&Vec<toml::Value>> = config.sweep.values().collect();
+            let total: usize = lists.iter().map(|l| l.len()).product();
+            if total > MAX_VARIANTS {
+                problems.push(Problem::new(
+                    "sweep",
+                    format!("{total} variants: at most {MAX_VARIANTS} per campaign"),
+                ));
+            } else {
+                for index in 0..total {
+                    let mut rem = index;
+                    let mut assignments = Vec::new();
+                    let mut table = base.clone();
+                    for (k, list) in keys.iter().zip(&lists).rev() {
+                        let v = list[rem % list.len()].clone();
+                        rem /= list.len();
+                        set_key(&mut table, k, v.clone());
+                        assignments.push(((*k).clone(), v));
+                    }
+                    assignments.reverse();
+                    let text = toml::to_string(&table).map_err(|e| Error::Parse {
+                        origin: model_origin.clone(),
+                        message: e.to_string(),
+                    })?;
+                    match crate::config::parse::<ModelConfig>(&model_origin, &text) {
+                        Ok(model) => {
+                            let ps = model.problems(None);
+                            if ps.is_empty() {
+                                variants.push(Variant {
+                                    index,
+                                    assignments,
+                                    model,
+                                    model_toml: text,
+                                });
+                            } else {
+                                for p in ps {
+                                    problems.push(Problem::new(
+                                        format!("variant {index} ({})", label_of(&assignments)),
+                                        p.to_string(),
+                                    ));
+                                }
+                            }
+                        }
+                        Err(e) => {
+                            problems.push(Problem::new(format!("variant {index}"), e.to_string()))
+                        }
+                    }
+                }
+            }
+        }
+        if problems.is_empty() {
+            for v in &variants {
+                problems.extend(work_problems(&config.campaign, v));
+            }
+        }
+        if !problems.is_empty() {
+            return Err(Error::Config {
+                origin: format!("{origin}: campaign config"),
+                problems,
+            });
+        }
+        Ok(Resolved {
+            config,
+            origin: origin.to_string(),
+            catalogue,
+            states,
+            variants,
+        })
+    }
+}
+
+/// Most samples (per channel) one simulated record may hold: 2·10^7 (400 s at 50 kHz; a
+/// record holds 8 such arrays, 1.3 GB).
+pub const MAX_SAMPLES_PER_RECORD: f64 = 2e7;
+/// Most integrator steps one case may take.
+pub const MAX_STEPS_PER_CASE: f64 = 2e9;
+
+/// The work of one case of each speed of a variant, against the caps: samples, integrator
+/// steps, revolutions per block, and the gearmesh frequency against the Nyquist frequency.
+fn work_problems(c: &CampaignSection, v: &Variant) -> Vec<Problem> {
+    let mut out = Vec::new();
+    let sim = &v.model.simulation;
+    let fs = sim.sample_rate_hz;
+    let t = c.seconds_per_record + sim.transient_s;
+    let tag = if v.assignments.is_empty() {
+        String::new()
+    } else {
+        format!(" (variant {})", v.label())
+    };
+    let samples = fs * t;
+    if !(samples <= MAX_SAMPLES_PER_RECORD) {
+        out.push(Problem::new(
+            "campaign.seconds_per_record",
+            format!(
+                "{} s + {} s transient at {fs} Hz is {samples:.3e} samples per record{tag}: at most {MAX_SAMPLES_PER_RECORD:e}",
+                c.seconds_per_record, sim.transient_s
+            ),
+        ));
+    }
+    let steps = match sim.solver {
+        gear_dynamics::SolverKind::Rk4 => t / sim.fixed_step_s,
+        gear_dynamics::SolverKind::Modal => t * fs.max(1.0 / sim.modal_step_s),
+        _ => t * fs,
+    };
+    if !(steps <= MAX_STEPS_PER_CASE) || !(steps <= sim.max_steps as f64) {
+        out.push(Problem::new(
+            "campaign.seconds_per_record",
+            format!(
+                "about {steps:.3e} integrator steps per record{tag}: at most {:.3e} (simulation.max_steps = {}, cap {MAX_STEPS_PER_CASE:e})",
+                MAX_STEPS_PER_CASE.min(sim.max_steps as f64),
+                sim.max_steps
+            ),
+        ));
+    }
+    let Ok(pair) = v.model.gear.check() else {
+        return out;
+    };
+    let (zp, zg) = (f64::from(pair.pinion().teeth), f64::from(pair.gear().teeth));
+    for (i, &speed) in c.speeds_rps.iter().enumerate() {
+        let mesh_hz = speed * zp;
+        if mesh_hz > 0.45 * fs {
+            out.push(Problem::new(
+                format!("campaign.speeds_rps[{i}]"),
+                format!(
+                    "gearmesh at {mesh_hz:.4e} Hz is above 45 % of the {fs} Hz sample rate{tag} (Nyquist {}): the record would alias",
+                    fs / 2.0
+                ),
+            ));
+        }
+        let revs = c.seconds_per_record * speed * zp / zg;
+        let need = c.revs_per_block.unwrap_or(1).max(1) as f64;
+        if revs < need {
+            out.push(Problem::new(
+                format!("campaign.speeds_rps[{i}]"),
+                format!(
+                    "a {} s record at {speed} rps holds {revs:.3} gear revolutions{tag}, fewer than one block of {need} (campaign.revs_per_block)",
+                    c.seconds_per_record
+                ),
+            ));
+        }
+    }
+    out
+}
+
+/// Most variants a sweep may expand into.
+pub const MAX_VARIANTS: usize = 10_000;
+
+fn label_of(assignments: &[(String, toml::Value)]) -> String {
+    assignments
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// Sets a dotted `key` in a TOML table, creating tables on the way.
+pub fn set_key(t: &mut toml::Table, key: &str, value: toml::Value) {
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut cur = t;
+    for part in &parts[..parts.len() - 1] {
+        let entry = cur
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        if !entry.is_table() {
+            *entry = toml::Value::Table(toml::Table::new());
+        }
+        match entry {
+            toml::Value::Table(next) => cur = next,
+            _ => return,
+        }
+    }
+    if let Some(last) = parts.last() {
+        cur.insert((*last).to_string(), value);
+    }
+}

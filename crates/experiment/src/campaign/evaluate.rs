@@ -1,0 +1,588 @@
+//! The campaign's evaluation, streamed: for each variant and speed, the features of every SA
+//! block, both HIs fitted on the healthy training records with a record-level split (blocks of
+//! one record never sit on both sides) and leave-one-out calibration, and every state scored
+//! in σ. Case results are read from disk one at a time and per-block features are written to
+//! `features.csv` as they are computed, so memory does not grow with the number of faulty
+//! records; AUC is computed by sorting.
+
+use std::path::Path;
+
+use health_indicator::eval::split_groups;
+use health_indicator::{
+    CalibrationMethod, Features, GearRef, HealthIndicator, Model, SensitiveHi, TraditionalHi,
+};
+use mesh_stiffness::MeshModel;
+use serde::Serialize;
+
+use super::config::Resolved;
+use super::plan::{Case, Plan, fmt_speed};
+use super::store::{self, CaseResult};
+use crate::error::{Error, Result, ResultExt};
+use crate::write::OutDir;
+
+/// One HI's figures for one state.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HiRow {
+    /// Median standardised HI, σ.
+    pub median_sigma: f64,
+    /// Mean standardised HI, σ.
+    pub mean_sigma: f64,
+    /// Spread (sample standard deviation) of the standardised HI, σ.
+    pub std_sigma: f64,
+    /// ROC AUC against the healthy test blocks (None for the healthy row).
+    pub auc: Option<f64>,
+    /// Fraction of blocks above 3σ.
+    pub detect_3sigma: f64,
+    /// Fraction of blocks above 6σ.
+    pub detect_6sigma: f64,
+}
+
+impl HiRow {
+    /// Summary of `sigmas`, with the AUC against `healthy` (sorted ascending) when given.
+    pub fn of(sigmas: &[f64], healthy_sorted: Option<&[f64]>) -> Self {
+        let n = sigmas.len().max(1) as f64;
+        let mean = sigmas.iter().sum::<f64>() / n;
+        let std = if sigmas.len() > 1 {
+            (sigmas.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0)).sqrt()
+        } else {
+            0.0
+        };
+        Self {
+            median_sigma: median(sigmas),
+            mean_sigma: mean,
+            std_sigma: std,
+            auc: healthy_sorted.map(|h| auc_sorted(h, sigmas)),
+            detect_3sigma: sigmas.iter().filter(|v| **v > 3.0).count() as f64 / n,
+            detect_6sigma: sigmas.iter().filter(|v| **v > 6.0).count() as f64 / n,
+        }
+    }
+}
+
+/// Median (NaN for no values).
+pub fn median(x: &[f64]) -> f64 {
+    if x.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = x.to_vec();
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        0.5 * (v[m - 1] + v[m])
+    }
+}
+
+/// ROC AUC of `faulty` against `healthy_sorted` (ascending) by the Mann–Whitney statistic,
+/// `(1/(n_h n_f)) Σ_j (#{h < f_j} + ½ #{h = f_j})`, with two binary searches per faulty value:
+/// O((n_h + n_f) log n_h) instead of the pairwise O(n_h n_f).
+pub fn auc_sorted(healthy_sorted: &[f64], faulty: &[f64]) -> f64 {
+    if healthy_sorted.is_empty() || faulty.is_empty() {
+        return f64::NAN;
+    }
+    let mut s = 0.0;
+    for f in faulty {
+        let below = healthy_sorted.partition_point(|h| h < f);
+        let not_above = healthy_sorted.partition_point(|h| h <= f);
+        s += below as f64 + 0.5 * (not_above - below) as f64;
+    }
+    s / (healthy_sorted.len() * faulty.len()) as f64
+}
+
+/// One row of the evaluation table.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Row {
+    /// Variant label (`base` without sweeps).
+    pub variant: String,
+    /// Input speed, rev/s.
+    pub speed_rps: f64,
+    /// Health state (`healthy` = the healthy test records).
+    pub state: String,
+    /// Blocks scored.
+    pub blocks: usize,
+    /// Mean GMS of the state, N/m.
+    pub gms_mean_n_per_m: f64,
+    /// Mean RMS of the difference signal, g.
+    pub diff_rms: f64,
+    /// Mean kurtosis of the difference signal.
+    pub diff_kurtosis: f64,
+    /// Traditional HI.
+    pub traditional: HiRow,
+    /// Sensitive HI.
+    pub sensitive: HiRow,
+}
+
+/// What the figures of one (variant, speed) group need, per state.
+#[derive(Debug, Clone)]
+pub struct StateData {
+    /// State name.
+    pub state: String,
+    /// GMS over one gear revolution (16 points per mesh cycle), N/m.
+    pub gms_curve: Vec<f64>,
+    /// First SA block of the first record.
+    pub first_sa: Option<Vec<f64>>,
+    /// Mean amplitude spectrum of the SA blocks, orders 0..=max_order.
+    pub mean_spectrum: Vec<f64>,
+    /// Difference-signal RMS per block.
+    pub diff_rms: Vec<f64>,
+    /// Difference-signal kurtosis per block.
+    pub diff_kurtosis: Vec<f64>,
+    /// Traditional HI in σ per block (healthy: the test blocks).
+    pub traditional_sigma: Vec<f64>,
+    /// Sensitive HI in σ per block (healthy: the test blocks).
+    pub sensitive_sigma: Vec<f64>,
+}
+
+/// One (variant, speed) group's evaluation.
+#[derive(Debug, Clone)]
+pub struct Group {
+    /// Variant label.
+    pub label: String,
+    /// Variant index.
+    pub variant: usize,
+    /// Input speed, rev/s.
+    pub speed_rps: f64,
+    /// Teeth of the gear (output) and pinion.
+    pub teeth: (u32, u32),
+    /// Sample rate of the records, Hz.
+    pub fs_hz: f64,
+    /// Nominal gear speed, Hz.
+    pub nominal_gear_hz: f64,
+    /// Highest order of `mean_spectrum`.
+    pub max_order: usize,
+    /// Rows, the healthy test set first.
+    pub rows: Vec<Row>,
+    /// Per-state data for figures, in the order of `rows`.
+    pub states: Vec<StateData>,
+    /// Training records and blocks behind the fit.
+    pub n_train_blocks: usize,
+}
+
+/// The evaluation of a whole campaign.
+#[derive(Debug, Clone)]
+pub struct Evaluation {
+    /// Every group.
+    pub groups: Vec<Group>,
+    /// Calibration of the σ values.
+    pub calibration: String,
+}
+
+impl Evaluation {
+    /// Every row of every group.
+    pub fn rows(&self) -> Vec<Row> {
+        self.groups.iter().flat_map(|g| g.rows.clone()).collect()
+    }
+}
+
+/// Features of one SA block, (record, block, features).
+type Block = (usize, usize, Features);
+
+struct Ctx<'a> {
+    r: &'a Resolved,
+    dir: &'a Path,
+    plan: Plan<'a>,
+}
+
+impl Ctx<'_> {
+    fn cases(&self, variant: usize, speed_i: usize, state_i: usize) -> Vec<Case> {
+        // Cases of one (variant, speed, state) are contiguous in the plan.
+        let per_state = self.plan.records_per_state();
+        let per_speed: usize = per_state.iter().sum();
+        let n_speeds = self.r.config.campaign.speeds_rps.len();
+        let start = variant * per_speed * n_speeds
+            + speed_i * per_speed
+            + per_state[..state_i].iter().sum::<usize>();
+        (start..start + per_state[state_i])
+            .filter_map(|i| self.plan.case(i))
+            .collect()
+    }
+
+    fn read(&self, case: &Case) -> Result<CaseResult> {
+        match store::find(self.dir, case) {
+            store::Found::Current(r) => Ok(*r),
+            store::Found::Absent => Err(Error::Store {
+                path: self.dir.join("cases").join(format!("{}.json", case.key())),
+                message: "missing".into(),
+            }),
+            store::Found::Stale => Err(Error::Store {
+                path: self.dir.join("cases").join(format!("{}.json", case.key())),
+                message: "belongs to another config (hash differs)".into(),
+            }),
+            store::Found::Corrupt(e) => Err(e),
+        }
+    }
+}
+
+fn features_of(
+    rec: &CaseResult,
+    gear: &GearRef,
+    fs: f64,
+    nominal_gear_hz: f64,
+) -> Result<Vec<Block>> {
+    let zg = gear.teeth;
+    rec.sa
+        .iter()
+        .enumerate()
+        .map(|(b, sa)| {
+            let params = crate::signal::feature_params(fs, nominal_gear_hz, sa.len());
+            Features::compute(sa, gear, &[zg], &params)
+                .map(|f| (rec.record, b, f))
+                .ctx(|| format!("{}: block {b}", rec.key))
+        })
+        .collect()
+}
+
+/// Streams the evaluation of every group of the campaign stored in `dir`, writing
+/// `features.csv` into `out`. Every case must be present and intact.
+pub fn evaluate(r: &Resolved, dir: &Path, out: &OutDir) -> Result<Evaluation> {
+    let ctx = Ctx {
+        r,
+        dir,
+        plan: Plan::new(r),
+    };
+    let mut csv = csv::Writer::from_writer(out.stream("features.csv")?);
+    let mut header_written = false;
+    let mut groups = Vec::new();
+    for v in &r.variants {
+        for (si, &speed) in r.config.campaign.speeds_rps.iter().enumerate() {
+            groups.push(evaluate_group(
+                &ctx,
+                v.index,
+                si,
+                speed,
+                &mut csv,
+                &mut header_written,
+            )?);
+        }
+    }
+    let file = csv
+        .into_inner()
+        .map_err(|e| Error::io("writing", out.root().join("features.csv"), e.into_error()))?;
+    file.commit()?;
+    Ok(Evaluation {
+        groups,
+        calibration: "leave-one-out".into(),
+    })
+}
+
+fn csv_err(e: csv::Error) -> Error {
+    Error::Store {
+        path: "features.csv".into(),
+        message: e.to_string(),
+    }
+}
+
+fn evaluate_group(
+    ctx: &Ctx<'_>,
+    variant: usize,
+    speed_i: usize,
+    speed: f64,
+    csv: &mut csv::Writer<crate::write::AtomicFile>,
+    header_written: &mut bool,
+) -> Result<Group> {
+    let r = ctx.r;
+    let c = &r.config.campaign;
+    let v = &r.variants[variant];
+    let label = v.label();
+    let pair = v.model.gear.check()?;
+    let zg = pair.gear().teeth;
+    let zp = pair.pinion().teeth;
+    let gear = GearRef::new("simulated", "output", "gear", zg);
+    let fs = v.model.simulation.sample_rate_hz;
+    // The bandwidth follows the nominal gear speed, so every record of a speed (with its own
+    // small speed fluctuation) has the same features.
+    let nominal_gear_hz = speed * f64::from(zp) / f64::from(zg);
+    let healthy_i = r
+        .states
+        .iter()
+        .position(|s| s.eq_ignore_ascii_case("healthy"))
+        .ok_or_else(|| Error::NotFound {
+            what: "state".into(),
+            name: "healthy".into(),
+            hint: format!(" in variant {label}"),
+        })?;
+    let loaded = v.loaded(&r.origin, &r.catalogue)?;
+    let catalogue = &loaded.catalogue;
+
+    // Pass 1: the healthy records, split by record, fitted.
+    let mut healthy: Vec<Block> = Vec::new();
+    let mut max_order = usize::MAX;
+    for case in ctx.cases(variant, speed_i, healthy_i) {
+        let rec = ctx.read(&case)?;
+        max_order = max_order.min(rec.samples_per_rev / 2);
+        healthy.extend(features_of(&rec, &gear, fs, nominal_gear_hz)?);
+    }
+    let groups_of: Vec<String> = healthy.iter().map(|x| format!("r{}", x.0)).collect();
+    let split = split_groups(&groups_of, 1.0 - c.train_fraction, c.seed)?;
+    let train: Vec<Features> = split.train.iter().map(|&i| healthy[i].2.clone()).collect();
+    let train_groups: Vec<String> = split.train.iter().map(|&i| groups_of[i].clone()).collect();
+    let trad_hi = TraditionalHi;
+    let sens_hi = SensitiveHi::default();
+    let his: [&dyn HealthIndicator; 2] = [&trad_hi, &sens_hi];
+    let models: Vec<Model> = his
+        .iter()
+        .map(|hi| hi.fit_grouped(&train, CalibrationMethod::LeaveOneOut, Some(&train_groups)))
+        .collect::<std::result::Result<_, _>>()
+        .ctx(|| {
+            format!(
+                "fitting on the healthy records of {label} at {} rps",
+                fmt_speed(speed)
+            )
+        })?;
+    let test: Vec<usize> = split.test.clone();
+    let score = |f: &Features| -> Result<[f64; 2]> {
+        Ok([his[0].score(&models[0], f)?, his[1].score(&models[1], f)?])
+    };
+
+    let fig_max = ((0.45 * fs / nominal_gear_hz) as usize).min(max_order);
+    let pts_per_cycle = 16usize;
+    let gms_curve = |state: &str| -> Result<(f64, Vec<f64>)> {
+        let st = catalogue.get(state).ok_or_else(|| Error::NotFound {
+            what: "fault state".into(),
+            name: state.to_string(),
+            hint: String::new(),
+        })?;
+        let mesh = mesh_stiffness::TabulatedMesh::new(&pair, &v.model.stiffness, st)?;
+        let n = zg as usize * pts_per_cycle;
+        let curve = (0..n)
+            .map(|i| mesh.stiffness(f64::from(zg) * i as f64 / n as f64))
+            .collect();
+        Ok((mesh.mean_stiffness(), curve))
+    };
+
+    let mut rows = Vec::new();
+    let mut states = Vec::new();
+    let mut healthy_sorted: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    // Healthy first (its test blocks), then every other state in catalogue order.
+    let order: Vec<usize> = std::iter::once(healthy_i)
+        .chain((0..r.states.len()).filter(|&i| i != healthy_i))
+        .collect();
+    for &state_i in &order {
+        let state = &r.states[state_i];
+        let is_healthy = state_i == healthy_i;
+        let (gms_mean, curve) = gms_curve(state)?;
+        let mut data = StateData {
+            state: state.clone(),
+            gms_curve: curve,
+            first_sa: None,
+            mean_spectrum: vec![0.0; fig_max + 1],
+            diff_rms: Vec::new(),
+            diff_kurtosis: Vec::new(),
+            traditional_sigma: Vec::new(),
+            sensitive_sigma: Vec::new(),
+        };
+        let mut spectra = 0usize;
+        let mut all_rms = Vec::new();
+        let mut all_kurt = Vec::new();
+        for case in ctx.cases(variant, speed_i, state_i) {
+            let rec = ctx.read(&case)?;
+            if data.first_sa.is_none() {
+                data.first_sa = rec.sa.first().cloned();
+            }
+            for sa in &rec.sa {
+                if let Ok(s) = order_tracking::OrderSpectrum::of(sa) {
+                    for (k, a) in data.mean_spectrum.iter_mut().enumerate() {
+                        *a += s.amplitude(k);
+                    }
+                    spectra += 1;
+                }
+            }
+            let blocks = features_of(&rec, &gear, fs, nominal_gear_hz)?;
+            for (record, b, f) in &blocks {
+                let map = f.to_map();
+                if !*header_written {
+                    let mut h = vec![
+                        "case".to_string(),
+                        "variant".into(),
+                        "speed_rps".into(),
+                        "state".into(),
+                        "record".into(),
+                        "block".into(),
+                    ];
+                    h.extend(
+                        map.keys()
+                            .filter(|k| !k.starts_with("seg") || k.ends_with(".rms"))
+                            .cloned(),
+                    );
+                    csv.write_record(&h).map_err(csv_err)?;
+                    *header_written = true;
+                }
+                let mut row = vec![
+                    rec.key.clone(),
+                    label.clone(),
+                    format!("{speed}"),
+                    state.clone(),
+                    record.to_string(),
+                    b.to_string(),
+                ];
+                row.extend(
+                    map.iter()
+                        .filter(|(k, _)| !k.starts_with("seg") || k.ends_with(".rms"))
+                        .map(|(_, v)| format!("{v}")),
+                );
+                csv.write_record(&row).map_err(csv_err)?;
+                all_rms.push(f.get("diff.rms").unwrap_or(f64::NAN));
+                all_kurt.push(f.get("diff.kurtosis").unwrap_or(f64::NAN));
+            }
+            if !is_healthy {
+                for (_, _, f) in &blocks {
+                    let [t, s] = score(f)?;
+                    data.traditional_sigma.push(t);
+                    data.sensitive_sigma.push(s);
+                }
+            }
+        }
+        if is_healthy {
+            for &i in &test {
+                let [t, s] = score(&healthy[i].2)?;
+                data.traditional_sigma.push(t);
+                data.sensitive_sigma.push(s);
+            }
+            healthy_sorted[0] = data.traditional_sigma.clone();
+            healthy_sorted[1] = data.sensitive_sigma.clone();
+            healthy_sorted[0].sort_by(f64::total_cmp);
+            healthy_sorted[1].sort_by(f64::total_cmp);
+        }
+        data.mean_spectrum
+            .iter_mut()
+            .for_each(|a| *a /= spectra.max(1) as f64);
+        data.diff_rms = all_rms;
+        data.diff_kurtosis = all_kurt;
+        let mean = |x: &[f64]| {
+            if x.is_empty() {
+                f64::NAN
+            } else {
+                x.iter().sum::<f64>() / x.len() as f64
+            }
+        };
+        let blocks = data.traditional_sigma.len();
+        if blocks == 0 {
+            return Err(Error::Store {
+                path: ctx.dir.to_path_buf(),
+                message: format!(
+                    "no blocks to score for {state} in {label} at {} rps",
+                    fmt_speed(speed)
+                ),
+            });
+        }
+        rows.push(Row {
+            variant: label.clone(),
+            speed_rps: speed,
+            state: if is_healthy {
+                "healthy".into()
+            } else {
+                state.clone()
+            },
+            blocks,
+            gms_mean_n_per_m: gms_mean,
+            diff_rms: mean(&data.diff_rms),
+            diff_kurtosis: mean(&data.diff_kurtosis),
+            traditional: HiRow::of(
+                &data.traditional_sigma,
+                (!is_healthy).then_some(healthy_sorted[0].as_slice()),
+            ),
+            sensitive: HiRow::of(
+                &data.sensitive_sigma,
+                (!is_healthy).then_some(healthy_sorted[1].as_slice()),
+            ),
+        });
+        states.push(data);
+    }
+    Ok(Group {
+        label,
+        variant,
+        speed_rps: speed,
+        teeth: (zg, zp),
+        fs_hz: fs,
+        nominal_gear_hz,
+        max_order: fig_max,
+        rows,
+        states,
+        n_train_blocks: train.len(),
+    })
+}
+
+/// Writes `evaluation.json` and `evaluation.csv` (RFC 4180 quoting: a variant label holding
+/// commas stays one field).
+pub fn write_tables(out: &OutDir, ev: &Evaluation) -> Result<()> {
+    let rows = ev.rows();
+    let json = serde_json::json!({
+        "calibration": ev.calibration,
+        "split": "record-level (blocks of one record stay together), seeded by campaign.seed",
+        "rows": rows,
+    });
+    out.write_json("evaluation.json", &json)?;
+    let mut w = csv::Writer::from_writer(out.stream("evaluation.csv")?);
+    w.write_record([
+        "variant",
+        "speed_rps",
+        "state",
+        "blocks",
+        "gms_mean_n_per_m",
+        "diff_rms",
+        "diff_kurtosis",
+        "trad_median_sigma",
+        "trad_auc",
+        "trad_detect_3sigma",
+        "trad_detect_6sigma",
+        "sens_median_sigma",
+        "sens_auc",
+        "sens_detect_3sigma",
+        "sens_detect_6sigma",
+    ])
+    .map_err(csv_err)?;
+    let a = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
+    for x in &rows {
+        w.write_record([
+            x.variant.clone(),
+            format!("{}", x.speed_rps),
+            x.state.clone(),
+            x.blocks.to_string(),
+            format!("{}", x.gms_mean_n_per_m),
+            format!("{}", x.diff_rms),
+            format!("{}", x.diff_kurtosis),
+            format!("{}", x.traditional.median_sigma),
+            a(x.traditional.auc),
+            format!("{}", x.traditional.detect_3sigma),
+            format!("{}", x.traditional.detect_6sigma),
+            format!("{}", x.sensitive.median_sigma),
+            a(x.sensitive.auc),
+            format!("{}", x.sensitive.detect_3sigma),
+            format!("{}", x.sensitive.detect_6sigma),
+        ])
+        .map_err(csv_err)?;
+    }
+    let f = w
+        .into_inner()
+        .map_err(|e| Error::io("writing", out.root().join("evaluation.csv"), e.into_error()))?;
+    f.commit()?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sorted_auc_equals_the_pairwise_mann_whitney_statistic() {
+        // Reference: the pairwise definition, ties counted half.
+        let h = [0.1, 0.5, 0.5, 2.0, -1.0, 3.0];
+        let f = [0.5, 2.5, 4.0, -2.0, 0.5];
+        let mut pair = 0.0;
+        for a in &h {
+            for b in &f {
+                pair += if b > a {
+                    1.0
+                } else if b == a {
+                    0.5
+                } else {
+                    0.0
+                };
+            }
+        }
+        pair /= (h.len() * f.len()) as f64;
+        let mut hs = h.to_vec();
+        hs.sort_by(f64::total_cmp);
+        assert!((auc_sorted(&hs, &f) - pair).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,225 @@
+//! Running a campaign: every case of a shard computed in parallel (rayon), each one simulated,
+//! order-tracked on the gear shaft and stored; cases already on disk with the current hash and
+//! intact arrays are reused, corrupt ones recomputed.
+
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::StoredCampaign;
+use super::config::Resolved;
+use super::plan::{Case, Plan, Shard};
+use super::store::{self, CASE_FORMAT, CASE_VERSION, CaseResult, Found, Lock};
+use crate::error::{Error, Result};
+use crate::scenario::{RunSpec, Scenario};
+use crate::write::{OutDir, clean_stale_temps};
+
+/// Most cases one run (one shard) computes; larger campaigns are split into shards.
+pub const MAX_CASES_PER_SHARD: usize = 1_000_000;
+
+/// Progress reporting of a run (the CLI draws a bar; a library user may log or ignore it).
+pub trait Progress: Sync {
+    /// The run starts with `todo` cases to compute.
+    fn start(&self, _todo: usize) {}
+    /// A case finished (computed or failed).
+    fn case_done(&self, _key: &str) {}
+    /// The run is over.
+    fn finish(&self) {}
+}
+
+/// No progress output.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Silent;
+impl Progress for Silent {}
+
+/// Settings of one run.
+#[derive(Debug, Clone, Copy)]
+pub struct RunOptions {
+    /// Which shard of the cases to compute.
+    pub shard: Shard,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self { shard: Shard::ALL }
+    }
+}
+
+/// What a run did.
+#[derive(Debug, Clone, Default)]
+pub struct RunOutcome {
+    /// Cases this shard owns.
+    pub shard_cases: usize,
+    /// Cases computed now.
+    pub computed: usize,
+    /// Cases reused from disk.
+    pub reused: usize,
+    /// Cases found corrupt on disk and recomputed (their names).
+    pub recomputed_corrupt: Vec<String>,
+    /// Stale temporary files of earlier runs removed.
+    pub stale_temps_removed: usize,
+    /// Failed cases, `key: message`.
+    pub failures: Vec<String>,
+    /// Cases of the whole campaign still missing (other shards, failures).
+    pub missing: usize,
+    /// Wall time, s.
+    pub wall_s: f64,
+}
+
+impl RunOutcome {
+    /// True when every case of the whole campaign is on disk.
+    pub fn complete(&self) -> bool {
+        self.missing == 0 && self.failures.is_empty()
+    }
+}
+
+/// Builds the scenario of every variant (meshes and models once per variant; faulty meshes
+/// once per (variant, state), on first use).
+pub fn scenarios(r: &Resolved) -> Result<Vec<Scenario>> {
+    r.variants
+        .iter()
+        .map(|v| Scenario::new(v.loaded(&r.origin, &r.catalogue)?))
+        .collect()
+}
+
+/// Simulates and analyses one case.
+pub fn compute_case(r: &Resolved, scenarios: &[Scenario], case: &Case) -> Result<CaseResult> {
+    let c = &r.config.campaign;
+    let sc = scenarios.get(case.variant).ok_or_else(|| Error::NotFound {
+        what: "variant".into(),
+        name: case.variant.to_string(),
+        hint: String::new(),
+    })?;
+    let sim = sc.simulation(&RunSpec {
+        speed_rps: Some(case.speed_rps),
+        duration_s: Some(c.seconds_per_record),
+        transient_s: None,
+        seed: Some(case.seed),
+    })?;
+    let started = Instant::now();
+    let rec = sc.simulate(&case.state, &sim, &case.hash)?;
+    let simulate_wall_s = started.elapsed().as_secs_f64();
+    let a = crate::signal::analyze_record(
+        &rec,
+        PathBuf::from(case.key()),
+        &c.channel,
+        c.revs_per_block,
+    )?;
+    let mesh = sc.mesh(&case.state)?;
+    Ok(CaseResult {
+        format: CASE_FORMAT.to_string(),
+        version: CASE_VERSION,
+        key: case.key(),
+        hash: case.hash.clone(),
+        variant: case.variant,
+        speed_rps: case.speed_rps,
+        state: case.state.clone(),
+        record: case.record,
+        seed: case.seed,
+        gms_mean_n_per_m: mesh.mean_stiffness(),
+        gear_speed_hz: a.speed_hz,
+        revolutions: a.blocks.iter().map(|b| b.revolutions).collect(),
+        samples_per_rev: a.samples_per_rev,
+        pulse_problems: a.pulse_problems.iter().map(|p| format!("{p:?}")).collect(),
+        simulate_wall_s,
+        realtime_factor: rec.duration_s() / simulate_wall_s.max(1e-9),
+        sa_checksum: String::new(),
+        record_files: Vec::new(),
+        sa: a.blocks.into_iter().map(|b| b.sa).collect(),
+    })
+}
+
+/// Runs the cases of `opts.shard` into `out`: takes the folder's lock, refuses a folder of
+/// another campaign, removes stale temporary files, reuses intact current cases, computes the
+/// rest in parallel, and counts what is still missing for the whole campaign.
+pub fn run(
+    r: &Resolved,
+    out: &OutDir,
+    opts: &RunOptions,
+    progress: &dyn Progress,
+) -> Result<RunOutcome> {
+    let started = Instant::now();
+    let _lock = Lock::acquire(out.root())?;
+    let stored = StoredCampaign::of(r)?;
+    if let Ok(existing) = StoredCampaign::read(out.root())
+        && existing.hash != stored.hash
+    {
+        return Err(Error::Store {
+            path: out.root().to_path_buf(),
+            message: format!(
+                "holds another campaign ({:?} from {}, hash {}; this one is {:?}, hash {}): use another --out, or remove the folder",
+                existing.config.campaign.name,
+                existing.origin,
+                existing.hash,
+                stored.config.campaign.name,
+                stored.hash
+            ),
+        });
+    }
+    let stale_temps_removed = clean_stale_temps(out.root())?;
+    stored.write(out)?;
+    let plan = Plan::new(r);
+    if plan.shard_len(opts.shard) > MAX_CASES_PER_SHARD {
+        return Err(Error::Config {
+            origin: r.origin.clone(),
+            problems: vec![crate::error::Problem::new(
+                "campaign",
+                format!(
+                    "shard {} owns {} cases: at most {MAX_CASES_PER_SHARD} per run; split it with --shard I/N (docs/cluster.md)",
+                    opts.shard.label(),
+                    plan.shard_len(opts.shard)
+                ),
+            )],
+        });
+    }
+    let scen = scenarios(r)?;
+    let mut outcome = RunOutcome {
+        shard_cases: plan.shard_len(opts.shard),
+        stale_temps_removed,
+        ..RunOutcome::default()
+    };
+    let mut todo = Vec::new();
+    for case in plan.shard(opts.shard) {
+        match store::find(out.root(), &case) {
+            Found::Current(_) => outcome.reused += 1,
+            Found::Absent | Found::Stale => todo.push(case),
+            Found::Corrupt(e) => {
+                outcome
+                    .recomputed_corrupt
+                    .push(format!("{}: {e}", case.key()));
+                todo.push(case);
+            }
+        }
+    }
+    progress.start(todo.len());
+    let computed = AtomicUsize::new(0);
+    let failures: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    todo.par_iter().for_each(|case| {
+        let res = compute_case(r, &scen, case).and_then(|res| store::write(out, &res));
+        match res {
+            Ok(()) => {
+                computed.fetch_add(1, Ordering::Relaxed);
+            }
+            Err(e) => {
+                if let Ok(mut f) = failures.lock() {
+                    f.push(format!("{}: {e}", case.key()));
+                }
+            }
+        }
+        progress.case_done(&case.key());
+    });
+    progress.finish();
+    outcome.computed = computed.into_inner();
+    outcome.failures = failures.into_inner().unwrap_or_default();
+    outcome.failures.sort();
+    // The whole campaign (every shard): what is still missing?
+    outcome.missing = plan
+        .iter()
+        .filter(|c| !matches!(store::find(out.root(), c), Found::Current(_)))
+        .count();
+    outcome.wall_s = started.elapsed().as_secs_f64();
+    Ok(outcome)
+}

@@ -1,0 +1,286 @@
+//! Model configs: the TOML file with one section per crate, the fault catalogue it names, and
+//! the embedded defaults. [`LoadedModel`] is a config after loading: parsed, with its origin,
+//! its text (for line numbers in errors) and its catalogue resolved.
+
+use std::path::{Path, PathBuf};
+
+use gear_geom::{FaultCatalogue, GearPair, GeomError};
+use serde::de::DeserializeOwned;
+
+use crate::error::{Error, Problem, Result};
+
+/// The embedded default model configuration: the paper's helical rig (name, text).
+pub const DEFAULT_MODEL: (&str, &str) = (
+    "paper-helical.toml (embedded)",
+    include_str!("../configs/paper-helical.toml"),
+);
+
+/// Reads a text file, naming it in the error.
+pub fn read_text(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| Error::io("reading", path, e))
+}
+
+/// Parses `text` (named `origin` in errors) as `T`; toml's messages carry line, column and key.
+pub fn parse<T: DeserializeOwned>(origin: &str, text: &str) -> Result<T> {
+    toml::from_str(text).map_err(|e| Error::Parse {
+        origin: origin.to_string(),
+        message: e.to_string().trim_end().to_string(),
+    })
+}
+
+/// Reads and parses `path` as `T`.
+pub fn load<T: DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = read_text(path)?;
+    parse(&path.display().to_string(), &text)
+}
+
+/// Loads `path`, or the embedded `default` (name, text) when `path` is `None`. Returns the
+/// parsed value and where it came from.
+pub fn load_or_default<T: DeserializeOwned>(
+    path: Option<&Path>,
+    default: (&str, &str),
+) -> Result<(T, String)> {
+    match path {
+        Some(p) => Ok((load(p)?, p.display().to_string())),
+        None => Ok((parse(default.0, default.1)?, default.0.to_string())),
+    }
+}
+
+/// A model configuration file (`configs/paper-helical.toml`, `configs/spur-18-35.toml`): one
+/// section per crate. Unknown sections and keys are errors.
+#[derive(Debug, Clone, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelConfig {
+    /// Fault catalogue file, relative to this config; absent: the catalogue shipped in
+    /// gear-geom (healthy, CT1–CT4, BT1–BT6, MT).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub catalogue: Option<PathBuf>,
+    /// Gear-pair geometry (gear-geom).
+    pub gear: gear_geom::GearPairParams,
+    /// Mesh-stiffness model (mesh-stiffness).
+    #[serde(default)]
+    pub stiffness: mesh_stiffness::StiffnessParams,
+    /// Dynamic model: bodies, bearings, shafts, damping (gear-dynamics).
+    #[serde(default)]
+    pub dynamics: gear_dynamics::DynamicsParams,
+    /// Simulation run: speed, load, duration, sampling, noise, solver (gear-dynamics).
+    #[serde(default)]
+    pub simulation: gear_dynamics::SimulationParams,
+}
+
+impl ModelConfig {
+    /// Every problem of every section (geometry, stiffness, dynamics, simulation), keyed by
+    /// section. `text` (the file's text, when known) adds line numbers to geometry problems.
+    pub fn problems(&self, text: Option<&str>) -> Vec<Problem> {
+        let mut problems = Vec::new();
+        match self.gear.check() {
+            Ok(_) => {}
+            Err(GeomError::Invalid(list)) => {
+                for p in list {
+                    let line = text.and_then(|t| key_line(t, "gear", &p.field));
+                    let msg = match line {
+                        Some(l) => format!("(line {l}) {}", p.message),
+                        None => p.message.clone(),
+                    };
+                    problems.push(Problem::new(format!("gear.{}", p.field), msg));
+                }
+            }
+            Err(e) => problems.push(Problem::new("gear", e.to_string())),
+        }
+        if let Err(e) = self.stiffness.validate() {
+            problems.push(Problem::new("stiffness", e.to_string()));
+        }
+        if let Err(e) = gear_dynamics::params::validate_all(&self.dynamics, &self.simulation) {
+            problems.push(Problem::new("dynamics/simulation", e.to_string()));
+        }
+        problems
+    }
+
+    /// Checks every section; every problem is listed in the error.
+    pub fn check(&self, origin: &str) -> Result<()> {
+        let problems = self.problems(None);
+        if problems.is_empty() {
+            Ok(())
+        } else {
+            Err(Error::Config {
+                origin: origin.to_string(),
+                problems,
+            })
+        }
+    }
+}
+
+/// 1-based line of `key = …` inside the `[section]` table of a TOML text, if written there.
+pub fn key_line(text: &str, section: &str, key: &str) -> Option<usize> {
+    let header = format!("[{section}]");
+    let mut inside = false;
+    for (i, line) in text.lines().enumerate() {
+        let l = line.trim();
+        if l.starts_with('[') {
+            inside = l == header;
+            continue;
+        }
+        if inside
+            && let Some(rest) = l.strip_prefix(key)
+            && rest.trim_start().starts_with('=')
+        {
+            return Some(i + 1);
+        }
+    }
+    None
+}
+
+/// Where a fault catalogue came from, and its text (hashed into every case).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CatalogueSource {
+    /// File name, or the embedded catalogue's name.
+    pub origin: String,
+    /// The TOML text.
+    pub text: String,
+}
+
+impl CatalogueSource {
+    /// The catalogue shipped in gear-geom.
+    pub fn embedded() -> Self {
+        Self {
+            origin: "faults.toml (embedded in gear-geom)".into(),
+            text: gear_geom::catalogue::EMBEDDED_FAULTS.to_string(),
+        }
+    }
+
+    /// A catalogue file.
+    pub fn file(path: &Path) -> Result<Self> {
+        Ok(Self {
+            origin: path.display().to_string(),
+            text: read_text(path)?,
+        })
+    }
+
+    /// Parses it.
+    pub fn parse(&self) -> Result<FaultCatalogue> {
+        Ok(FaultCatalogue::from_toml_str(&self.origin, &self.text)?)
+    }
+
+    /// A stable hash of the catalogue's content (FNV-1a 64 of its text, hex).
+    pub fn hash(&self) -> String {
+        format!("{:016x}", crate::hash::fnv1a(self.text.as_bytes()))
+    }
+}
+
+/// A model config after loading: parsed and checked, with its catalogue.
+#[derive(Debug, Clone)]
+pub struct LoadedModel {
+    /// The config.
+    pub config: ModelConfig,
+    /// Where it came from.
+    pub origin: String,
+    /// Its TOML text.
+    pub text: String,
+    /// The catalogue's source (the config's `catalogue` key, a `--catalogue` override, or
+    /// the embedded one).
+    pub catalogue_source: CatalogueSource,
+    /// The parsed catalogue.
+    pub catalogue: FaultCatalogue,
+}
+
+impl LoadedModel {
+    /// Loads `path`, or the embedded paper rig when `None`; `catalogue` (a `--catalogue FILE`)
+    /// overrides the config's own `catalogue` key. Every problem of the config is listed.
+    pub fn load(path: Option<&Path>, catalogue: Option<&Path>) -> Result<Self> {
+        let (origin, text, base) = match path {
+            Some(p) => (
+                p.display().to_string(),
+                read_text(p)?,
+                p.parent().map(Path::to_path_buf),
+            ),
+            None => (
+                DEFAULT_MODEL.0.to_string(),
+                DEFAULT_MODEL.1.to_string(),
+                None,
+            ),
+        };
+        Self::from_text(&origin, &text, base.as_deref(), catalogue)
+    }
+
+    /// From a config's text; a relative `catalogue` key is resolved against `base_dir`.
+    pub fn from_text(
+        origin: &str,
+        text: &str,
+        base_dir: Option<&Path>,
+        catalogue: Option<&Path>,
+    ) -> Result<Self> {
+        let config: ModelConfig = parse(origin, text)?;
+        let catalogue_source = match (catalogue, &config.catalogue) {
+            (Some(p), _) => CatalogueSource::file(p)?,
+            (None, Some(rel)) => {
+                let full = match base_dir {
+                    Some(d) if rel.is_relative() => d.join(rel),
+                    _ => rel.clone(),
+                };
+                CatalogueSource::file(&full)
+                    .map_err(|e| e.context(format!("{origin}: catalogue")))?
+            }
+            (None, None) => CatalogueSource::embedded(),
+        };
+        Self::with_catalogue(origin, text, config, catalogue_source)
+    }
+
+    /// From a parsed config and a catalogue source.
+    pub fn with_catalogue(
+        origin: &str,
+        text: &str,
+        config: ModelConfig,
+        catalogue_source: CatalogueSource,
+    ) -> Result<Self> {
+        let problems = config.problems(Some(text));
+        if !problems.is_empty() {
+            return Err(Error::Config {
+                origin: origin.to_string(),
+                problems,
+            });
+        }
+        let catalogue = catalogue_source.parse()?;
+        let pair = config.gear.check()?;
+        catalogue.check_pair(&pair)?;
+        Ok(Self {
+            config,
+            origin: origin.to_string(),
+            text: text.to_string(),
+            catalogue_source,
+            catalogue,
+        })
+    }
+
+    /// The checked gear pair.
+    pub fn pair(&self) -> Result<GearPair> {
+        Ok(self.config.gear.check()?)
+    }
+}
+
+/// Loads the `[gear]` section of `path` (or the embedded default) and checks it, without
+/// requiring the rest of the config to be valid (for `gearlab geometry`). Problems carry the
+/// line of their key.
+pub fn load_pair(path: Option<&Path>) -> Result<(GearPair, String)> {
+    let (origin, text) = match path {
+        Some(p) => (p.display().to_string(), read_text(p)?),
+        None => (DEFAULT_MODEL.0.to_string(), DEFAULT_MODEL.1.to_string()),
+    };
+    let cfg: ModelConfig = parse(&origin, &text)?;
+    match cfg.gear.check() {
+        Ok(pair) => Ok((pair, origin)),
+        Err(GeomError::Invalid(list)) => Err(Error::Config {
+            origin,
+            problems: list
+                .iter()
+                .map(|p| {
+                    let msg = match key_line(&text, "gear", &p.field) {
+                        Some(l) => format!("(line {l}) {}", p.message),
+                        None => p.message.clone(),
+                    };
+                    Problem::new(format!("gear.{}", p.field), msg)
+                })
+                .collect(),
+        }),
+        Err(e) => Err(Error::from(e).context(format!("{origin}: [gear]"))),
+    }
+}
