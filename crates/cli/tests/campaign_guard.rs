@@ -356,3 +356,87 @@ damage = { kind = "tip_loss", height_fraction = 0.2 }
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn ml_dataset_mode_keeps_records_and_writes_a_manifest_and_quoted_tables() {
+    let dir = tmp("ml");
+    let text = tiny(
+        "keep_records = true\ndetectors = [\"diff.fm4\", \"sa.fm0\"]",
+        "\n[sweep]\n\"simulation.snr_db\" = [20.0, 30.0]\n\"simulation.load_nm\" = [15.0, 20.0]\n",
+    );
+    let cfg = write(&dir, "ml.toml", &text);
+    let out = dir.join("out");
+    let (ok, v) = run(&[
+        "experiment",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{v}");
+    // 4 variants × (4 healthy + 2 faulty) records.
+    let n_records = 4 * 6;
+    let mut rd = csv::Reader::from_path(out.join("manifest.csv")).unwrap();
+    let header = rd.headers().unwrap().clone();
+    for col in [
+        "case",
+        "variant",
+        "state",
+        "seed",
+        "sa_npy",
+        "vertical_npy",
+        "tach_npy",
+        "diff.fm4",
+    ] {
+        assert!(
+            header.iter().any(|h| h == col),
+            "manifest lacks {col}: {header:?}"
+        );
+    }
+    let rows: Vec<csv::StringRecord> = rd.records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), n_records);
+    let vi = header.iter().position(|h| h == "vertical_npy").unwrap();
+    let li = header.iter().position(|h| h == "variant").unwrap();
+    for r in &rows {
+        assert!(out.join(&r[vi]).is_file(), "kept record {} missing", &r[vi]);
+        assert_eq!(r.len(), header.len());
+    }
+    // A two-key variant label holds a comma and stays one field.
+    assert!(
+        rows.iter().any(|r| r[li].contains(',')),
+        "labels: {:?}",
+        rows.iter().map(|r| r[li].to_string()).collect::<Vec<_>>()
+    );
+    let mut ev = csv::Reader::from_path(out.join("evaluation.csv")).unwrap();
+    let eh = ev.headers().unwrap().clone();
+    for col in [
+        "trad_median_sigma",
+        "sens_auc",
+        "diff.fm4_median_sigma",
+        "sa.fm0_auc",
+    ] {
+        assert!(
+            eh.iter().any(|h| h == col),
+            "evaluation.csv lacks {col}: {eh:?}"
+        );
+    }
+    let erows: Vec<csv::StringRecord> = ev.records().map(|r| r.unwrap()).collect();
+    assert_eq!(erows.len(), 4 * 3, "4 variants × (healthy test + 2 states)");
+    for r in &erows {
+        assert_eq!(r.len(), eh.len(), "a row split by an unquoted comma: {r:?}");
+    }
+    // The JSON table carries the extra detectors per row.
+    let t = v["table"].as_array().unwrap();
+    assert!(
+        t.iter().all(|r| r["diff.fm4"]["median_sigma"].is_number()),
+        "{}",
+        t[0]
+    );
+    // An unknown detector is refused before work.
+    let bad = write(&dir, "bad.toml", &tiny("detectors = [\"nonsense\"]", ""));
+    fails_naming(
+        &bad,
+        &dir.join("bad-out"),
+        &["campaign.detectors[0]", "nonsense"],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

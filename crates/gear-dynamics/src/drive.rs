@@ -14,6 +14,34 @@ pub struct MotorProfile {
     pub omega0: f64,
     /// Fluctuation components (relative amplitude, frequency Hz, phase rad).
     pub components: Vec<(f64, f64, f64)>,
+    /// Optional table of (sin, cos) of every component's phase on a uniform time grid
+    /// ([`MotorProfile::tabulated`]).
+    table: Option<PhaseTable>,
+}
+
+/// (sin θ_k, cos θ_k) of each component's phase θ_k(t) = 2π f_k t + p_k at t_j = j·h.
+/// Between knots the angle-addition formulas with a short Taylor series of sin/cos(ω δ)
+/// (|ω δ| ≤ 2π f_max h ≤ 0.02, series to the 9th power: error below 1e-19) give the same
+/// values as the direct evaluation to rounding, without one libm call per component and
+/// evaluation.
+#[derive(Debug, Clone, PartialEq)]
+struct PhaseTable {
+    h: f64,
+    n_knots: usize,
+    /// Σ_k a_k cos p_k / ω_k (the angle's constant).
+    c0: f64,
+    /// Knot-major: `sc[j * k + c] = (sin θ_c(t_j), cos θ_c(t_j))`.
+    sc: Vec<(f64, f64)>,
+}
+
+/// sin and cos of a small argument x (|x| ≤ 0.05) by their Taylor series to x⁹ / x¹⁰.
+#[inline(always)]
+fn small_sin_cos(x: f64) -> (f64, f64) {
+    let x2 = x * x;
+    let s = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0))));
+    let c = 1.0
+        - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0 * (1.0 - x2 / 90.0))));
+    (s, c)
 }
 
 impl MotorProfile {
@@ -22,7 +50,68 @@ impl MotorProfile {
         Self {
             omega0: TAU * speed_rps,
             components: Vec::new(),
+            table: None,
         }
+    }
+
+    /// The same profile with a phase table over `[0, t_end]` (beyond it the direct
+    /// evaluation is used): a run evaluates the profile at every step, and the table replaces
+    /// six libm calls per evaluation by a lookup and a short polynomial.
+    pub fn tabulated(mut self, t_end: f64) -> Self {
+        let f_max = self.components.iter().fold(0.0_f64, |m, c| m.max(c.1));
+        if self.components.is_empty() || !(t_end.is_finite() && t_end > 0.0) || f_max <= 0.0 {
+            return self;
+        }
+        // |ω δ| ≤ 2π f_max h ≤ 0.02.
+        let h = 0.02 / (TAU * f_max);
+        let n_knots = (t_end / h).ceil() as usize + 2;
+        if n_knots > 10_000_000 {
+            return self;
+        }
+        let mut sc = Vec::with_capacity(n_knots * self.components.len());
+        for j in 0..n_knots {
+            let t = j as f64 * h;
+            for &(_, f, p) in &self.components {
+                sc.push((TAU * f * t + p).sin_cos());
+            }
+        }
+        let c0 = self.angle_constant();
+        self.table = Some(PhaseTable { h, n_knots, c0, sc });
+        self
+    }
+
+    /// Σ_k a_k sin θ_k(t) (with `sin`) or Σ_k a_k w_k^m cos θ_k(t) terms: returns
+    /// (Σ a_k sin θ_k, Σ a_k cos θ_k / w_k, Σ a_k w_k cos θ_k) at `t`.
+    #[inline]
+    fn sums(&self, t: f64) -> (f64, f64, f64) {
+        let (mut s_sin, mut s_cos_over_w, mut s_w_cos) = (0.0, 0.0, 0.0);
+        let k = self.components.len();
+        if let Some(tab) = &self.table {
+            let x = t / tab.h;
+            if x >= 0.0 && x < (tab.n_knots - 1) as f64 {
+                let j = x as usize;
+                let delta = t - j as f64 * tab.h;
+                let row = &tab.sc[j * k..(j + 1) * k];
+                for (&(a, f, _), &(sj, cj)) in self.components.iter().zip(row) {
+                    let w = TAU * f;
+                    let (sd, cd) = small_sin_cos(w * delta);
+                    let sin_t = sj * cd + cj * sd;
+                    let cos_t = cj * cd - sj * sd;
+                    s_sin += a * sin_t;
+                    s_cos_over_w += a * cos_t / w;
+                    s_w_cos += a * w * cos_t;
+                }
+                return (s_sin, s_cos_over_w, s_w_cos);
+            }
+        }
+        for &(a, f, p) in &self.components {
+            let w = TAU * f;
+            let (sin_t, cos_t) = (w * t + p).sin_cos();
+            s_sin += a * sin_t;
+            s_cos_over_w += a * cos_t / w;
+            s_w_cos += a * w * cos_t;
+        }
+        (s_sin, s_cos_over_w, s_w_cos)
     }
 
     /// Speed `speed_rps` with a random fluctuation of RMS `percent` % below `bandwidth_hz`.
@@ -43,36 +132,44 @@ impl MotorProfile {
         Self {
             omega0: TAU * speed_rps,
             components,
+            table: None,
         }
     }
 
     /// Motor angle at `t`, rad.
     pub fn angle(&self, t: f64) -> f64 {
-        let mut x = t;
-        for &(a, f, p) in &self.components {
-            let w = TAU * f;
-            x += a * (p.cos() - (w * t + p).cos()) / w;
+        if self.components.is_empty() {
+            return self.omega0 * t;
         }
-        self.omega0 * x
+        let (_, cos_over_w, _) = self.sums(t);
+        let c0 = match &self.table {
+            Some(tab) => tab.c0,
+            None => self.angle_constant(),
+        };
+        self.omega0 * (t + c0 - cos_over_w)
+    }
+
+    fn angle_constant(&self) -> f64 {
+        self.components
+            .iter()
+            .map(|&(a, f, p)| a * p.cos() / (TAU * f))
+            .sum()
     }
 
     /// Motor speed at `t`, rad/s.
     pub fn speed(&self, t: f64) -> f64 {
-        let mut x = 1.0;
-        for &(a, f, p) in &self.components {
-            x += a * (TAU * f * t + p).sin();
+        if self.components.is_empty() {
+            return self.omega0;
         }
-        self.omega0 * x
+        self.omega0 * (1.0 + self.sums(t).0)
     }
 
     /// Motor angular acceleration at `t`, rad/s².
     pub fn acceleration(&self, t: f64) -> f64 {
-        let mut x = 0.0;
-        for &(a, f, p) in &self.components {
-            let w = TAU * f;
-            x += a * w * (w * t + p).cos();
+        if self.components.is_empty() {
+            return 0.0;
         }
-        self.omega0 * x
+        self.omega0 * self.sums(t).2
     }
 
     /// The time at which the motor angle reaches `angle` (Newton iterations from the
@@ -107,6 +204,17 @@ mod tests {
             let back = m.time_of_angle(m.angle(t));
             assert!((back - t).abs() < 1e-12);
         }
+        // The tabulated profile equals the direct evaluation to rounding (angle-addition
+        // identities; reference: the closed form above, evaluated with libm).
+        let tab = m.clone().tabulated(4.0);
+        for i in 0..4000 {
+            let t = i as f64 * 1.0007e-3;
+            assert!((tab.angle(t) - m.angle(t)).abs() <= 1e-12 * m.angle(t).abs().max(1.0));
+            assert!((tab.speed(t) - m.speed(t)).abs() <= 1e-13 * m.omega0);
+            assert!((tab.acceleration(t) - m.acceleration(t)).abs() <= 1e-12 * m.omega0);
+        }
+        // Past the table: the direct evaluation.
+        assert_eq!(tab.speed(5.0), m.speed(5.0));
         // RMS of the relative fluctuation over a long window ≈ 0.3 % (sum of sinusoids).
         let n = 200_000;
         let rms = ((0..n)

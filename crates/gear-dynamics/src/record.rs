@@ -133,7 +133,8 @@ pub fn simulate(
         sim.speed_fluctuation_percent,
         sim.speed_fluctuation_bandwidth_hz,
         sim.seed,
-    );
+    )
+    .tabulated(sim.transient_s + sim.duration_s + 1.0);
     let rhs = Rhs::new(model, mesh, &motor, sim.load_nm, sim.unilateral_contact);
     let u0 = model.static_deflection(sim.load_nm)?;
     let mut y0 = [0.0; NS];

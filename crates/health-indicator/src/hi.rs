@@ -53,6 +53,12 @@ pub enum HiKind {
         /// Aggregation of each segment's standardised spectral energies.
         aggregation: Aggregation,
     },
+    /// RMS of the z-scores of named features ([`FeatureSetHi`]); one name makes a classic
+    /// condition indicator (FM4, NA4, kurtosis, …) a detector of its own.
+    Features {
+        /// Feature names (canonical names of [`crate::Features`], e.g. `diff.fm4`).
+        names: Vec<String>,
+    },
 }
 
 impl HiKind {
@@ -61,6 +67,7 @@ impl HiKind {
         match self {
             Self::Traditional => "traditional",
             Self::Sensitive { .. } => "sensitive",
+            Self::Features { .. } => "features",
         }
     }
 }
@@ -661,9 +668,65 @@ impl HealthIndicator for SensitiveHi {
     }
 }
 
+/// An HI over any set of named features: HI = RMS of their z-scores against the healthy
+/// training records (the traditional HI is this set with its four features). With one name it
+/// turns a single condition indicator into a detector, scored in σ like the others.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FeatureSetHi {
+    /// Feature names (canonical names of [`crate::Features`]).
+    pub names: Vec<String>,
+}
+
+impl HealthIndicator for FeatureSetHi {
+    fn name(&self) -> &'static str {
+        "features"
+    }
+
+    fn kind(&self) -> HiKind {
+        HiKind::Features {
+            names: self.names.clone(),
+        }
+    }
+
+    fn layout(&self, f: &Features) -> Result<Layout> {
+        let names: Vec<String> = f
+            .names
+            .iter()
+            .filter(|n| self.names.contains(n))
+            .cloned()
+            .collect();
+        if names.len() != self.names.len() || names.is_empty() {
+            let mut missing: Vec<&str> = self
+                .names
+                .iter()
+                .filter(|n| !f.names.contains(n))
+                .map(String::as_str)
+                .collect();
+            if self.names.is_empty() {
+                missing.push("(no feature named)");
+            }
+            return Err(Error::FeatureMismatch {
+                expected: self.names.join(", "),
+                found: format!("no feature {}", missing.join(", ")),
+            });
+        }
+        let groups = (0..names.len())
+            .map(|start| Group {
+                start,
+                len: 1,
+                aggregation: None,
+            })
+            .collect();
+        Ok(Layout { names, groups })
+    }
+}
+
 /// The HI implementation for a model's kind.
 pub fn indicator_for(kind: &HiKind) -> Box<dyn HealthIndicator> {
     match kind {
+        HiKind::Features { names } => Box::new(FeatureSetHi {
+            names: names.clone(),
+        }),
         HiKind::Traditional => Box::new(TraditionalHi),
         HiKind::Sensitive { aggregation } => Box::new(SensitiveHi {
             aggregation: *aggregation,

@@ -11,6 +11,16 @@
 //! about the physics model, and nothing about files: its input is a synchronous average
 //! (`&[f64]`, one revolution, `2^k` samples), the gear's teeth and a bandwidth.
 //!
+//! ## Which detectors exist
+//!
+//! The set of fitted-model kinds is closed ([`HiKind`], so a saved model always reloads):
+//! the traditional HI, the sensitive HI, and [`FeatureSetHi`], the RMS of the z-scores of any
+//! named features. A detector of your own is a [`FeatureSetHi`] over your choice of features
+//! (one name turns a classic condition indicator such as `diff.fm4` into a detector scored in
+//! σ), or any type implementing [`HealthIndicator`] whose `kind()` returns
+//! `HiKind::Features { names }` and whose `name()` is `"features"`, with its own `layout()`
+//! grouping the z-scores. Campaigns name them with `detectors = ["diff.fm4", …]`.
+//!
 //! ```
 //! use health_indicator::{FeatureParams, Features, GearRef, HealthIndicator, SensitiveHi};
 //! # fn main() -> health_indicator::Result<()> {
@@ -40,8 +50,8 @@ pub use error::{Error, ParamProblem, Result};
 pub use eval::{EvalConfig, Evaluation, Split, StateSummary, auc, evaluate};
 pub use features::{EnsembleBaseline, FeatureParams, Features, GearRef, Segment, segment_signal};
 pub use hi::{
-    Aggregation, Calibration, CalibrationMethod, HealthIndicator, HiKind, MODEL_FORMAT_VERSION,
-    Model, SensitiveHi, TraditionalHi, indicator_for,
+    Aggregation, Calibration, CalibrationMethod, FeatureSetHi, HealthIndicator, HiKind,
+    MODEL_FORMAT_VERSION, Model, SensitiveHi, TraditionalHi, indicator_for,
 };
 pub use models::{GearScore, ModelSet};
 

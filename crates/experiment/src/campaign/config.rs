@@ -69,6 +69,17 @@ pub struct CampaignSection {
     /// Sensor channel analysed (`vertical`, `horizontal`, `axial`).
     #[serde(default = "default_channel")]
     pub channel: String,
+    /// Detectors evaluated. The traditional and the sensitive HI are always evaluated (the
+    /// paper's comparison); any other name is a single-feature detector over that condition
+    /// indicator (`diff.fm4`, `diff.m6a`, `sa.fm0`, `diff.kurtosis`, … any canonical feature
+    /// name of health-indicator), z-scored and calibrated like the HIs.
+    #[serde(default = "default_detectors")]
+    pub detectors: Vec<String>,
+    /// Keep every record's channels and tachometer (`records/<key>.<channel>.npy`) and write
+    /// `manifest.csv` (one row per record: variant, speed, state, seed, paths, features): a
+    /// labelled data set for machine learning.
+    #[serde(default)]
+    pub keep_records: bool,
 }
 
 fn default_train_fraction() -> f64 {
@@ -76,6 +87,32 @@ fn default_train_fraction() -> f64 {
 }
 fn default_channel() -> String {
     "vertical".to_string()
+}
+fn default_detectors() -> Vec<String> {
+    vec!["traditional".into(), "sensitive".into()]
+}
+
+/// The canonical feature names health-indicator computes for a gear of `teeth` (from a
+/// synthetic SA): what a single-feature detector may name.
+pub fn feature_names(teeth: u32) -> Vec<String> {
+    let n = 1024usize;
+    let sa: Vec<f64> = (0..n)
+        .map(|i| {
+            let t = i as f64 / n as f64;
+            (std::f64::consts::TAU * f64::from(teeth) * t).sin()
+                + 0.1 * (std::f64::consts::TAU * 3.0 * t).sin()
+                + 0.01 * ((i * 7919 % 1013) as f64 / 1013.0 - 0.5)
+        })
+        .collect();
+    let gear = health_indicator::GearRef::new("check", "output", "gear", teeth);
+    health_indicator::Features::compute(
+        &sa,
+        &gear,
+        &[teeth],
+        &health_indicator::FeatureParams::default(),
+    )
+    .map(|f| f.names)
+    .unwrap_or_default()
 }
 
 /// A variant of the model: one combination of the swept values.
@@ -244,6 +281,38 @@ impl CampaignConfig {
                 "campaign.train_fraction",
                 "must lie strictly between 0 and 1",
             ));
+        }
+        let mut seen = Vec::new();
+        for (i, d) in c.detectors.iter().enumerate() {
+            if seen.contains(d) {
+                problems.push(Problem::new(
+                    format!("campaign.detectors[{i}]"),
+                    format!("detector {d:?} is listed twice"),
+                ));
+            }
+            seen.push(d.clone());
+        }
+        if !c.detectors.is_empty() {
+            let known = feature_names(35);
+            for (i, d) in c.detectors.iter().enumerate() {
+                if d != "traditional"
+                    && d != "sensitive"
+                    && !(known.contains(d) && !d.starts_with("seg"))
+                {
+                    let classic: Vec<&str> = known
+                        .iter()
+                        .filter(|n| !n.starts_with("seg"))
+                        .map(String::as_str)
+                        .collect();
+                    problems.push(Problem::new(
+                        format!("campaign.detectors[{i}]"),
+                        format!(
+                            "unknown detector {d:?}: traditional, sensitive, or a condition indicator ({})",
+                            classic.join(", ")
+                        ),
+                    ));
+                }
+            }
         }
         if !["vertical", "horizontal", "axial"].contains(&c.channel.as_str()) {
             problems.push(Problem::new(

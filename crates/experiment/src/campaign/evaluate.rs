@@ -7,9 +7,12 @@
 
 use std::path::Path;
 
+use std::collections::BTreeMap;
+
 use health_indicator::eval::split_groups;
 use health_indicator::{
-    CalibrationMethod, Features, GearRef, HealthIndicator, Model, SensitiveHi, TraditionalHi,
+    CalibrationMethod, FeatureSetHi, Features, GearRef, HealthIndicator, Model, SensitiveHi,
+    TraditionalHi,
 };
 use mesh_stiffness::MeshModel;
 use serde::Serialize;
@@ -110,6 +113,9 @@ pub struct Row {
     pub traditional: HiRow,
     /// Sensitive HI.
     pub sensitive: HiRow,
+    /// The campaign's further detectors (`detectors = ["diff.fm4", …]`), by name.
+    #[serde(flatten)]
+    pub extra: BTreeMap<String, HiRow>,
 }
 
 /// What the figures of one (variant, speed) group need, per state.
@@ -131,6 +137,8 @@ pub struct StateData {
     pub traditional_sigma: Vec<f64>,
     /// Sensitive HI in σ per block (healthy: the test blocks).
     pub sensitive_sigma: Vec<f64>,
+    /// Further detectors' σ per block, by name.
+    pub extra_sigma: BTreeMap<String, Vec<f64>>,
 }
 
 /// One (variant, speed) group's evaluation.
@@ -172,6 +180,28 @@ impl Evaluation {
     pub fn rows(&self) -> Vec<Row> {
         self.groups.iter().flat_map(|g| g.rows.clone()).collect()
     }
+}
+
+/// The detectors of a campaign: the traditional and sensitive HIs always (the paper's
+/// comparison), then each further name of `detectors` as a single-feature detector
+/// ([`FeatureSetHi`] over that one feature).
+pub fn detectors(names: &[String]) -> Vec<(String, Box<dyn HealthIndicator>)> {
+    let mut out: Vec<(String, Box<dyn HealthIndicator>)> = vec![
+        ("traditional".into(), Box::new(TraditionalHi)),
+        ("sensitive".into(), Box::new(SensitiveHi::default())),
+    ];
+    for n in names {
+        if out.iter().any(|(o, _)| o == n) {
+            continue;
+        }
+        out.push((
+            n.clone(),
+            Box::new(FeatureSetHi {
+                names: vec![n.clone()],
+            }),
+        ));
+    }
+    out
 }
 
 /// Features of one SA block, (record, block, features).
@@ -241,6 +271,10 @@ pub fn evaluate(r: &Resolved, dir: &Path, out: &OutDir) -> Result<Evaluation> {
         plan: Plan::new(r),
     };
     let mut csv = csv::Writer::from_writer(out.stream("features.csv")?);
+    let mut manifest = Manifest {
+        w: csv::Writer::from_writer(out.stream("manifest.csv")?),
+        header: None,
+    };
     let mut header_written = false;
     let mut groups = Vec::new();
     for v in &r.variants {
@@ -252,9 +286,15 @@ pub fn evaluate(r: &Resolved, dir: &Path, out: &OutDir) -> Result<Evaluation> {
                 speed,
                 &mut csv,
                 &mut header_written,
+                &mut manifest,
             )?);
         }
     }
+    manifest
+        .w
+        .into_inner()
+        .map_err(|e| Error::io("writing", out.root().join("manifest.csv"), e.into_error()))?
+        .commit()?;
     let file = csv
         .into_inner()
         .map_err(|e| Error::io("writing", out.root().join("features.csv"), e.into_error()))?;
@@ -263,6 +303,77 @@ pub fn evaluate(r: &Resolved, dir: &Path, out: &OutDir) -> Result<Evaluation> {
         groups,
         calibration: "leave-one-out".into(),
     })
+}
+
+/// `manifest.csv`: one row per record, for pandas (`pd.read_csv`) without glue.
+struct Manifest {
+    w: csv::Writer<crate::write::AtomicFile>,
+    header: Option<Vec<String>>,
+}
+
+/// Files of a kept record, in manifest column order.
+const RECORD_COLUMNS: [&str; 5] = ["vertical", "horizontal", "axial", "tach", "pulses"];
+
+impl Manifest {
+    fn row(&mut self, rec: &CaseResult, label: &str, blocks: &[Block]) -> Result<()> {
+        let Some((_, _, first)) = blocks.first() else {
+            return Ok(());
+        };
+        let names: Vec<&String> = first
+            .names
+            .iter()
+            .filter(|k| !k.starts_with("seg") || k.ends_with(".rms"))
+            .collect();
+        if self.header.is_none() {
+            let mut h: Vec<String> = [
+                "case",
+                "variant",
+                "speed_rps",
+                "state",
+                "record",
+                "seed",
+                "blocks",
+                "sa_npy",
+            ]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+            h.extend(RECORD_COLUMNS.iter().map(|c| format!("{c}_npy")));
+            h.extend(names.iter().map(|n| n.to_string()));
+            self.w.write_record(&h).map_err(csv_err)?;
+            self.header = Some(h);
+        }
+        let mut row = vec![
+            rec.key.clone(),
+            label.to_string(),
+            format!("{}", rec.speed_rps),
+            rec.state.clone(),
+            rec.record.to_string(),
+            rec.seed.to_string(),
+            blocks.len().to_string(),
+            format!("cases/{}.sa.npy", rec.key),
+        ];
+        for c in RECORD_COLUMNS {
+            let suffix = format!(".{c}.npy");
+            row.push(
+                rec.record_files
+                    .iter()
+                    .find(|f| f.ends_with(&suffix))
+                    .cloned()
+                    .unwrap_or_default(),
+            );
+        }
+        // Features: the mean over the record's blocks.
+        for n in names {
+            let v: f64 = blocks
+                .iter()
+                .map(|(_, _, f)| f.get(n).unwrap_or(f64::NAN))
+                .sum::<f64>()
+                / blocks.len() as f64;
+            row.push(format!("{v}"));
+        }
+        self.w.write_record(&row).map_err(csv_err)
+    }
 }
 
 fn csv_err(e: csv::Error) -> Error {
@@ -279,6 +390,7 @@ fn evaluate_group(
     speed: f64,
     csv: &mut csv::Writer<crate::write::AtomicFile>,
     header_written: &mut bool,
+    manifest: &mut Manifest,
 ) -> Result<Group> {
     let r = ctx.r;
     let c = &r.config.campaign;
@@ -316,22 +428,25 @@ fn evaluate_group(
     let split = split_groups(&groups_of, 1.0 - c.train_fraction, c.seed)?;
     let train: Vec<Features> = split.train.iter().map(|&i| healthy[i].2.clone()).collect();
     let train_groups: Vec<String> = split.train.iter().map(|&i| groups_of[i].clone()).collect();
-    let trad_hi = TraditionalHi;
-    let sens_hi = SensitiveHi::default();
-    let his: [&dyn HealthIndicator; 2] = [&trad_hi, &sens_hi];
+    let his = detectors(&c.detectors);
     let models: Vec<Model> = his
         .iter()
-        .map(|hi| hi.fit_grouped(&train, CalibrationMethod::LeaveOneOut, Some(&train_groups)))
-        .collect::<std::result::Result<_, _>>()
-        .ctx(|| {
-            format!(
-                "fitting on the healthy records of {label} at {} rps",
-                fmt_speed(speed)
-            )
-        })?;
+        .map(|(name, hi)| {
+            hi.fit_grouped(&train, CalibrationMethod::LeaveOneOut, Some(&train_groups))
+                .ctx(|| {
+                    format!(
+                        "fitting the {name} detector on the healthy records of {label} at {} rps",
+                        fmt_speed(speed)
+                    )
+                })
+        })
+        .collect::<Result<_>>()?;
     let test: Vec<usize> = split.test.clone();
-    let score = |f: &Features| -> Result<[f64; 2]> {
-        Ok([his[0].score(&models[0], f)?, his[1].score(&models[1], f)?])
+    let score = |f: &Features| -> Result<Vec<f64>> {
+        his.iter()
+            .zip(&models)
+            .map(|((_, hi), m)| Ok(hi.score(m, f)?))
+            .collect()
     };
 
     let fig_max = ((0.45 * fs / nominal_gear_hz) as usize).min(max_order);
@@ -352,7 +467,7 @@ fn evaluate_group(
 
     let mut rows = Vec::new();
     let mut states = Vec::new();
-    let mut healthy_sorted: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    let mut healthy_sorted: Vec<Vec<f64>> = vec![Vec::new(); his.len()];
     // Healthy first (its test blocks), then every other state in catalogue order.
     let order: Vec<usize> = std::iter::once(healthy_i)
         .chain((0..r.states.len()).filter(|&i| i != healthy_i))
@@ -370,7 +485,9 @@ fn evaluate_group(
             diff_kurtosis: Vec::new(),
             traditional_sigma: Vec::new(),
             sensitive_sigma: Vec::new(),
+            extra_sigma: BTreeMap::new(),
         };
+        let mut sig: Vec<Vec<f64>> = vec![Vec::new(); his.len()];
         let mut spectra = 0usize;
         let mut all_rms = Vec::new();
         let mut all_kurt = Vec::new();
@@ -388,6 +505,7 @@ fn evaluate_group(
                 }
             }
             let blocks = features_of(&rec, &gear, fs, nominal_gear_hz)?;
+            manifest.row(&rec, &label, &blocks)?;
             for (record, b, f) in &blocks {
                 let map = f.to_map();
                 if !*header_written {
@@ -426,22 +544,33 @@ fn evaluate_group(
             }
             if !is_healthy {
                 for (_, _, f) in &blocks {
-                    let [t, s] = score(f)?;
-                    data.traditional_sigma.push(t);
-                    data.sensitive_sigma.push(s);
+                    for (k, v) in score(f)?.into_iter().enumerate() {
+                        sig[k].push(v);
+                    }
                 }
             }
         }
         if is_healthy {
             for &i in &test {
-                let [t, s] = score(&healthy[i].2)?;
-                data.traditional_sigma.push(t);
-                data.sensitive_sigma.push(s);
+                for (k, v) in score(&healthy[i].2)?.into_iter().enumerate() {
+                    sig[k].push(v);
+                }
             }
-            healthy_sorted[0] = data.traditional_sigma.clone();
-            healthy_sorted[1] = data.sensitive_sigma.clone();
-            healthy_sorted[0].sort_by(f64::total_cmp);
-            healthy_sorted[1].sort_by(f64::total_cmp);
+            for (k, s) in sig.iter().enumerate() {
+                healthy_sorted[k] = s.clone();
+                healthy_sorted[k].sort_by(f64::total_cmp);
+            }
+        }
+        let hi_rows: Vec<HiRow> = sig
+            .iter()
+            .zip(&healthy_sorted)
+            .map(|(s, h)| HiRow::of(s, (!is_healthy).then_some(h.as_slice())))
+            .collect();
+        let mut sig = sig.into_iter();
+        data.traditional_sigma = sig.next().unwrap_or_default();
+        data.sensitive_sigma = sig.next().unwrap_or_default();
+        for ((name, _), s) in his.iter().skip(2).zip(sig) {
+            data.extra_sigma.insert(name.clone(), s);
         }
         data.mean_spectrum
             .iter_mut()
@@ -477,14 +606,14 @@ fn evaluate_group(
             gms_mean_n_per_m: gms_mean,
             diff_rms: mean(&data.diff_rms),
             diff_kurtosis: mean(&data.diff_kurtosis),
-            traditional: HiRow::of(
-                &data.traditional_sigma,
-                (!is_healthy).then_some(healthy_sorted[0].as_slice()),
-            ),
-            sensitive: HiRow::of(
-                &data.sensitive_sigma,
-                (!is_healthy).then_some(healthy_sorted[1].as_slice()),
-            ),
+            traditional: hi_rows[0].clone(),
+            sensitive: hi_rows[1].clone(),
+            extra: his
+                .iter()
+                .skip(2)
+                .zip(hi_rows.iter().skip(2))
+                .map(|((n, _), r)| (n.clone(), r.clone()))
+                .collect(),
         });
         states.push(data);
     }
@@ -513,7 +642,11 @@ pub fn write_tables(out: &OutDir, ev: &Evaluation) -> Result<()> {
     });
     out.write_json("evaluation.json", &json)?;
     let mut w = csv::Writer::from_writer(out.stream("evaluation.csv")?);
-    w.write_record([
+    let extra: Vec<String> = rows
+        .first()
+        .map(|r| r.extra.keys().cloned().collect())
+        .unwrap_or_default();
+    let mut header: Vec<String> = [
         "variant",
         "speed_rps",
         "state",
@@ -521,19 +654,23 @@ pub fn write_tables(out: &OutDir, ev: &Evaluation) -> Result<()> {
         "gms_mean_n_per_m",
         "diff_rms",
         "diff_kurtosis",
-        "trad_median_sigma",
-        "trad_auc",
-        "trad_detect_3sigma",
-        "trad_detect_6sigma",
-        "sens_median_sigma",
-        "sens_auc",
-        "sens_detect_3sigma",
-        "sens_detect_6sigma",
-    ])
-    .map_err(csv_err)?;
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for p in ["trad", "sens"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain(extra.iter().cloned())
+    {
+        for m in ["median_sigma", "auc", "detect_3sigma", "detect_6sigma"] {
+            header.push(format!("{p}_{m}"));
+        }
+    }
+    w.write_record(&header).map_err(csv_err)?;
     let a = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
     for x in &rows {
-        w.write_record([
+        let mut rec = vec![
             x.variant.clone(),
             format!("{}", x.speed_rps),
             x.state.clone(),
@@ -541,16 +678,17 @@ pub fn write_tables(out: &OutDir, ev: &Evaluation) -> Result<()> {
             format!("{}", x.gms_mean_n_per_m),
             format!("{}", x.diff_rms),
             format!("{}", x.diff_kurtosis),
-            format!("{}", x.traditional.median_sigma),
-            a(x.traditional.auc),
-            format!("{}", x.traditional.detect_3sigma),
-            format!("{}", x.traditional.detect_6sigma),
-            format!("{}", x.sensitive.median_sigma),
-            a(x.sensitive.auc),
-            format!("{}", x.sensitive.detect_3sigma),
-            format!("{}", x.sensitive.detect_6sigma),
-        ])
-        .map_err(csv_err)?;
+        ];
+        let his = [&x.traditional, &x.sensitive]
+            .into_iter()
+            .chain(extra.iter().filter_map(|n| x.extra.get(n)));
+        for h in his {
+            rec.push(format!("{}", h.median_sigma));
+            rec.push(a(h.auc));
+            rec.push(format!("{}", h.detect_3sigma));
+            rec.push(format!("{}", h.detect_6sigma));
+        }
+        w.write_record(&rec).map_err(csv_err)?;
     }
     let f = w
         .into_inner()

@@ -66,10 +66,11 @@ impl<'a> Plan<'a> {
     pub fn new(r: &'a Resolved) -> Self {
         let c = &r.config.campaign;
         let shaping = format!(
-            "seconds={};revs_per_block={:?};channel={};catalogue={};version={}",
+            "seconds={};revs_per_block={:?};channel={};keep_records={};catalogue={};version={}",
             c.seconds_per_record,
             c.revs_per_block,
             c.channel,
+            c.keep_records,
             r.catalogue.hash(),
             env!("CARGO_PKG_VERSION")
         );

@@ -85,8 +85,14 @@ pub fn scenarios(r: &Resolved) -> Result<Vec<Scenario>> {
         .collect()
 }
 
-/// Simulates and analyses one case.
-pub fn compute_case(r: &Resolved, scenarios: &[Scenario], case: &Case) -> Result<CaseResult> {
+/// Simulates and analyses one case. With `keep` (the campaign's `keep_records`), the
+/// record's channels and tachometer are written below `records/` of that folder.
+pub fn compute_case(
+    r: &Resolved,
+    scenarios: &[Scenario],
+    case: &Case,
+    keep: Option<&OutDir>,
+) -> Result<CaseResult> {
     let c = &r.config.campaign;
     let sc = scenarios.get(case.variant).ok_or_else(|| Error::NotFound {
         what: "variant".into(),
@@ -109,6 +115,21 @@ pub fn compute_case(r: &Resolved, scenarios: &[Scenario], case: &Case) -> Result
         c.revs_per_block,
     )?;
     let mesh = sc.mesh(&case.state)?;
+    let mut record_files = Vec::new();
+    if let Some(out) = keep {
+        let data: [(&str, &[f64]); 5] = [
+            ("vertical", &rec.vertical_g),
+            ("horizontal", &rec.horizontal_g),
+            ("axial", &rec.axial_g),
+            ("tach", &rec.tach),
+            ("pulses", &rec.pulse_times_s),
+        ];
+        for (name, d) in data {
+            let rel = format!("records/{}.{name}.npy", case.key());
+            out.write(&rel, &order_tracking::io::npy::encode_f64(d))?;
+            record_files.push(rel);
+        }
+    }
     Ok(CaseResult {
         format: CASE_FORMAT.to_string(),
         version: CASE_VERSION,
@@ -127,7 +148,7 @@ pub fn compute_case(r: &Resolved, scenarios: &[Scenario], case: &Case) -> Result
         simulate_wall_s,
         realtime_factor: rec.duration_s() / simulate_wall_s.max(1e-9),
         sa_checksum: String::new(),
-        record_files: Vec::new(),
+        record_files,
         sa: a.blocks.into_iter().map(|b| b.sa).collect(),
     })
 }
@@ -198,7 +219,8 @@ pub fn run(
     let computed = AtomicUsize::new(0);
     let failures: Mutex<Vec<String>> = Mutex::new(Vec::new());
     todo.par_iter().for_each(|case| {
-        let res = compute_case(r, &scen, case).and_then(|res| store::write(out, &res));
+        let keep = r.config.campaign.keep_records.then_some(out);
+        let res = compute_case(r, &scen, case, keep).and_then(|res| store::write(out, &res));
         match res {
             Ok(()) => {
                 computed.fetch_add(1, Ordering::Relaxed);

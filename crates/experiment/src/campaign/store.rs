@@ -109,7 +109,16 @@ pub fn find(dir: &Path, case: &Case) -> Found {
         return Found::Absent;
     }
     match read_file(&json) {
-        Ok(r) if r.hash == case.hash => Found::Current(Box::new(r)),
+        Ok(r) if r.hash == case.hash => {
+            // A kept record's files must all be there too.
+            if let Some(missing) = r.record_files.iter().find(|f| !dir.join(f).is_file()) {
+                return Found::Corrupt(Error::Store {
+                    path: dir.join(missing),
+                    message: "kept record file missing".into(),
+                });
+            }
+            Found::Current(Box::new(r))
+        }
         Ok(_) => Found::Stale,
         Err(e) => Found::Corrupt(e),
     }
