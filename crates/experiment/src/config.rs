@@ -78,11 +78,11 @@ impl ModelConfig {
             Err(GeomError::Invalid(list)) => {
                 for p in list {
                     let line = text.and_then(|t| key_line(t, "gear", &p.field));
-                    let msg = match line {
-                        Some(l) => format!("(line {l}) {}", p.message),
-                        None => p.message.clone(),
+                    let key = match line {
+                        Some(l) => format!("gear.{} (line {l})", p.field),
+                        None => format!("gear.{}", p.field),
                     };
-                    problems.push(Problem::new(format!("gear.{}", p.field), msg));
+                    problems.push(Problem::new(key, p.message.clone()));
                 }
             }
             Err(e) => problems.push(Problem::new("gear", e.to_string())),
@@ -273,11 +273,11 @@ pub fn load_pair(path: Option<&Path>) -> Result<(GearPair, String)> {
             problems: list
                 .iter()
                 .map(|p| {
-                    let msg = match key_line(&text, "gear", &p.field) {
-                        Some(l) => format!("(line {l}) {}", p.message),
-                        None => p.message.clone(),
+                    let key = match key_line(&text, "gear", &p.field) {
+                        Some(l) => format!("gear.{} (line {l})", p.field),
+                        None => format!("gear.{}", p.field),
                     };
-                    Problem::new(format!("gear.{}", p.field), msg)
+                    Problem::new(key, p.message.clone())
                 })
                 .collect(),
         }),

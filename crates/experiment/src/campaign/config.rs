@@ -295,10 +295,8 @@ impl CampaignConfig {
         if !c.detectors.is_empty() {
             let known = feature_names(35);
             for (i, d) in c.detectors.iter().enumerate() {
-                if d != "traditional"
-                    && d != "sensitive"
-                    && !(known.contains(d) && !d.starts_with("seg"))
-                {
+                let classic = known.contains(d) && !d.starts_with("seg");
+                if d != "traditional" && d != "sensitive" && !classic {
                     let classic: Vec<&str> = known
                         .iter()
                         .filter(|n| !n.starts_with("seg"))
@@ -572,7 +570,9 @@ fn work_problems(c: &CampaignSection, v: &Variant) -> Vec<Problem> {
         format!(" (variant {})", v.label())
     };
     let samples = fs * t;
-    if !(samples <= MAX_SAMPLES_PER_RECORD) {
+    // NaN counts as too much.
+    let within = |x: f64, cap: f64| x.is_finite() && x <= cap;
+    if !within(samples, MAX_SAMPLES_PER_RECORD) {
         out.push(Problem::new(
             "campaign.seconds_per_record",
             format!(
@@ -586,7 +586,7 @@ fn work_problems(c: &CampaignSection, v: &Variant) -> Vec<Problem> {
         gear_dynamics::SolverKind::Modal => t * fs.max(1.0 / sim.modal_step_s),
         _ => t * fs,
     };
-    if !(steps <= MAX_STEPS_PER_CASE) || !(steps <= sim.max_steps as f64) {
+    if !within(steps, MAX_STEPS_PER_CASE.min(sim.max_steps as f64)) {
         out.push(Problem::new(
             "campaign.seconds_per_record",
             format!(
