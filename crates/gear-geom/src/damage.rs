@@ -1,13 +1,26 @@
 //! Tooth damage: the boolean [`DamageMask`] over a [`ToothGrid`], the [`ToothDamage`] trait and
-//! the shapes of the fault catalogue (SPEC §2): chip, tip loss, breakage, missing tooth.
+//! the shapes a fault catalogue can name: the paper's chip, tip loss, breakage and missing tooth
+//! (Matania et al., "Helical gear tooth breakage", Structural Health Monitoring 2025,
+//! doi:10.1177/14759217251369337), and the plane chip, rectangle and surface spall.
 //!
 //! Conventions (see [`ToothGrid`]): x is the height above the root circle, H = r_a − r_f the
 //! tooth height; z' is the axial position measured from the end face at slice 0, W = b the face
-//! width. A cell is removed when its centre lies in the removed region. So that a non-empty
-//! shape never vanishes on a coarse grid, the corner cell (slice 0, top height cell) is removed
-//! whenever the shape's region is non-empty; every shape here removes a region that contains
+//! width. A cell is removed when its centre lies in the removed region.
+//!
+//! So that a non-empty shape never vanishes on a coarse grid, each shape names one cell it
+//! always removes when its region is non-empty: the corner cell (slice 0, top height cell) for
+//! the corner shapes (chip, tip loss, breakage, plane chip), the cell holding the region's
+//! centre for the rectangle and the spall. Every corner shape removes a region that contains
 //! the tip corner at z' = 0 and grows towards it (if (z', x) is removed so is every
-//! (z'' ≤ z', x'' ≥ x)), so this keeps the masks of nested shapes nested.
+//! (z'' ≤ z', x'' ≥ x)), so the corner rule keeps the masks of nested corner shapes nested.
+//!
+//! How the mask acts (mesh-stiffness): a slice of the damaged tooth carries no load while its
+//! contact point lies in a removed cell, and its full healthy stiffness otherwise. The mask is
+//! only consulted at the contact point, so every shape removes *contact*; the body stiffness of
+//! the slices that still touch is the healthy one. A [`Spall`] is therefore represented exactly
+//! by the cells of its patch, like any other shape; it differs from a [`Rectangle`] only in
+//! its shape (an ellipse) and in what its [`DamageMask::removed_fraction`] means (the
+//! thickness-weighted patch area, not the small volume of the pit).
 
 use serde::{Deserialize, Serialize};
 
@@ -60,6 +73,16 @@ impl DamageMask {
             *c = false;
         }
         m
+    }
+    /// Removes the cell holding the point (z'/W = `zf`, x/H = `xf`) when no cell is removed
+    /// yet (the fallback that keeps a small non-empty region from vanishing on a coarse grid).
+    fn remove_if_intact(&mut self, zf: f64, xf: f64) {
+        if !self.is_intact() {
+            return;
+        }
+        let index = |f: f64, n: usize| ((f.clamp(0.0, 1.0) * n as f64) as usize).min(n - 1);
+        let (j, i) = (index(zf, self.n_slices), index(xf, self.n_heights));
+        self.set(j, i, false);
     }
     /// Number of slices.
     pub fn n_slices(&self) -> usize {
@@ -145,7 +168,7 @@ pub trait ToothDamage: Send + Sync + std::fmt::Debug {
     fn mask(&self, grid: &ToothGrid) -> DamageMask;
 }
 
-/// A planar corner chip from the tip at the end face z' = 0 (SPEC §2): removed where
+/// A planar corner chip from the tip at the end face z' = 0 (the paper's CT shape): removed where
 /// z' < w·W and x > H − h·H·(1 − z'/(w·W)), with x the height above the root circle and
 /// H = r_a − r_f.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -253,9 +276,318 @@ impl ToothDamage for Missing {
     }
 }
 
-/// The damage shapes a catalogue file can name, tagged by `kind`.
+/// A corner chip cut by a plane through the whole tooth thickness at angle θ to the end face
+/// and depth d: removed where z' cos θ + (H − x) sin θ < d (lengths in metres).
+///
+/// The plane contains the tooth's thickness direction; in the flank's (z', x) plane it is the
+/// line at angle θ to the end face (z' = 0) whose distance from the tip corner (z' = 0, x = H)
+/// is d. θ = 0 cuts a slab parallel to the end face (z' < d), θ = 90° a tip loss (x > H − d).
+/// The chip reaches d / cos θ along the tip and d / sin θ down the end face; while both fit on
+/// the tooth (d ≤ W cos θ and d ≤ H sin θ) it is the paper's triangular chip with
+/// w W = d / cos θ and h H = d / sin θ (see [`PlaneChip::from_chip`]).
+///
+/// Removed flank area, triangle regime: A = d² / sin 2θ, so the depth removing a fraction f of
+/// the flank area W·H is d = √(f W H sin 2θ); in general see [`PlaneChip::flank_area_fraction`].
+/// Removed volume (thickness-weighted, what a sweep at constant removed volume needs):
+/// [`PlaneChip::volume_fraction`] and, for the depth, [`PlaneChip::for_volume_fraction`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneChip {
+    /// θ: angle between the cut plane and the end face, degrees, in [0, 90].
+    pub angle_deg: f64,
+    /// d: distance from the tip corner of the end face to the cut plane, mm, > 0.
+    pub depth_mm: f64,
+}
+
+/// sin θ, cos θ of an angle in degrees, with the exact values at 0° and 90°.
+fn sin_cos_deg(angle_deg: f64) -> (f64, f64) {
+    if angle_deg <= 0.0 {
+        (0.0, 1.0)
+    } else if angle_deg >= 90.0 {
+        (1.0, 0.0)
+    } else {
+        angle_deg.to_radians().sin_cos()
+    }
+}
+
+/// Bisection for the root of an increasing `g` on [lo, hi] (g(lo) ≤ 0 ≤ g(hi)).
+fn bisect(mut lo: f64, mut hi: f64, g: impl Fn(f64) -> f64) -> f64 {
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if g(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Half tooth thickness at the midpoints of `n` equal height steps from root to tip.
+struct ThicknessProfile {
+    height_m: f64,
+    dx: f64,
+    half: Vec<f64>,
+    total: f64,
+}
+
+impl ThicknessProfile {
+    fn new(wheel: &Wheel) -> Self {
+        let n = 20_000;
+        let height_m = wheel.tooth_height_m();
+        let dx = height_m / n as f64;
+        let half: Vec<f64> = (0..n)
+            .map(|i| {
+                wheel
+                    .half_thickness_at(wheel.root_radius_m + (i as f64 + 0.5) * dx)
+                    .unwrap_or(0.0)
+                    .max(0.0)
+            })
+            .collect();
+        let total = half.iter().sum::<f64>();
+        Self {
+            height_m,
+            dx,
+            half,
+            total,
+        }
+    }
+    /// Σ s(x) L(x) / (W Σ s(x)), L(x) the removed axial length at height x (midpoint rule).
+    fn fraction(&self, face_width_m: f64, removed_length: impl Fn(f64) -> f64) -> f64 {
+        if self.total <= 0.0 || face_width_m <= 0.0 {
+            return 0.0;
+        }
+        let s: f64 = self
+            .half
+            .iter()
+            .enumerate()
+            .map(|(i, h)| h * removed_length((i as f64 + 0.5) * self.dx).clamp(0.0, face_width_m))
+            .sum();
+        s / (face_width_m * self.total)
+    }
+}
+
+impl PlaneChip {
+    /// The plane chip at `angle_deg` with depth `depth_m` (metres).
+    pub fn from_depth_m(angle_deg: f64, depth_m: f64) -> Self {
+        Self {
+            angle_deg,
+            depth_mm: depth_m * 1e3,
+        }
+    }
+    /// The depth d, m.
+    pub fn depth_m(&self) -> f64 {
+        self.depth_mm * 1e-3
+    }
+    /// The plane chip removing the same region as the triangular `chip` on a tooth of face
+    /// width `face_width_m` and height `tooth_height_m`: θ = atan(w W / (h H)),
+    /// d = w W · h H / √((w W)² + (h H)²).
+    pub fn from_chip(chip: &Chip, face_width_m: f64, tooth_height_m: f64) -> Self {
+        let a = chip.width_fraction * face_width_m;
+        let b = chip.height_fraction * tooth_height_m;
+        Self::from_depth_m(a.atan2(b).to_degrees(), a * b / a.hypot(b))
+    }
+    /// Whether the point at axial position `z_m` (from the end face) and `below_tip_m` below the
+    /// tip circle (H − x) is removed.
+    fn removes_m(&self, z_m: f64, below_tip_m: f64) -> bool {
+        let (s, c) = sin_cos_deg(self.angle_deg);
+        z_m * c + below_tip_m * s < self.depth_m()
+    }
+    /// Removed axial length at height `x_m` above the root on a tooth of height `tooth_height_m`
+    /// (not clipped to the face width).
+    fn removed_length_m(&self, tooth_height_m: f64, x_m: f64) -> f64 {
+        let (s, c) = sin_cos_deg(self.angle_deg);
+        let rest = self.depth_m() - (tooth_height_m - x_m) * s;
+        if rest <= 0.0 {
+            0.0
+        } else if c > 0.0 {
+            rest / c
+        } else {
+            f64::INFINITY
+        }
+    }
+    /// Removed fraction of the flank area W·H (the area of the region in the (z', x) plane), in
+    /// closed form: with a = cos θ, b = sin θ and F(t) = max(t, 0)²,
+    /// A = [F(d) − F(d − aW) − F(d − bH) + F(d − aW − bH)] / (2ab) for 0° < θ < 90°,
+    /// min(d, W)·H at θ = 0 and W·min(d, H) at θ = 90°.
+    pub fn flank_area_fraction(&self, face_width_m: f64, tooth_height_m: f64) -> f64 {
+        let (w, h, d) = (face_width_m, tooth_height_m, self.depth_m());
+        if !(w > 0.0 && h > 0.0 && d > 0.0) {
+            return 0.0;
+        }
+        let (b, a) = sin_cos_deg(self.angle_deg);
+        let area = if b == 0.0 {
+            d.min(w) * h
+        } else if a == 0.0 {
+            w * d.min(h)
+        } else {
+            let f = |t: f64| t.max(0.0).powi(2);
+            (f(d) - f(d - a * w) - f(d - b * h) + f(d - a * w - b * h)) / (2.0 * a * b)
+        };
+        (area / (w * h)).clamp(0.0, 1.0)
+    }
+    /// The depth d (m) removing a fraction `fraction` in (0, 1] of the flank area at
+    /// `angle_deg` (√(f W H sin 2θ) in the triangle regime; bisection on the closed form in
+    /// general). `None` for a fraction outside (0, 1] or a non-positive size.
+    pub fn depth_m_for_area_fraction(
+        angle_deg: f64,
+        fraction: f64,
+        face_width_m: f64,
+        tooth_height_m: f64,
+    ) -> Option<f64> {
+        if !(fraction > 0.0 && fraction <= 1.0 && face_width_m > 0.0 && tooth_height_m > 0.0) {
+            return None;
+        }
+        let hi = face_width_m + tooth_height_m;
+        Some(bisect(0.0, hi, |d| {
+            Self::from_depth_m(angle_deg, d).flank_area_fraction(face_width_m, tooth_height_m)
+                - fraction
+        }))
+    }
+    /// Removed fraction of the tooth volume on `wheel` with face width `face_width_m`, each
+    /// height weighted by the tooth thickness there: ∫ s(x) L(x) dx / (W ∫ s(x) dx) with s the
+    /// half thickness and L(x) = min(W, max(0, (d − (H − x) sin θ) / cos θ)) the removed axial
+    /// length (midpoint rule, 20 000 heights). The limit of
+    /// [`DamageMask::removed_fraction`] on fine grids.
+    pub fn volume_fraction(&self, wheel: &Wheel, face_width_m: f64) -> f64 {
+        let p = ThicknessProfile::new(wheel);
+        p.fraction(face_width_m, |x| self.removed_length_m(p.height_m, x))
+    }
+    /// The plane chip at `angle_deg` whose [`volume_fraction`](Self::volume_fraction) on
+    /// `wheel` (face width `face_width_m`) is `fraction` in (0, 1) (bisection on the depth to
+    /// machine precision). `None` for a fraction outside (0, 1), an angle outside [0°, 90°] or
+    /// a non-positive face width.
+    pub fn for_volume_fraction(
+        wheel: &Wheel,
+        face_width_m: f64,
+        angle_deg: f64,
+        fraction: f64,
+    ) -> Option<Self> {
+        if !(fraction > 0.0
+            && fraction < 1.0
+            && (0.0..=90.0).contains(&angle_deg)
+            && face_width_m > 0.0)
+        {
+            return None;
+        }
+        let p = ThicknessProfile::new(wheel);
+        let hi = face_width_m + p.height_m;
+        let d = bisect(0.0, hi, |d| {
+            let c = Self::from_depth_m(angle_deg, d);
+            p.fraction(face_width_m, |x| c.removed_length_m(p.height_m, x)) - fraction
+        });
+        Some(Self::from_depth_m(angle_deg, d))
+    }
+}
+
+impl ToothDamage for PlaneChip {
+    fn name(&self) -> &str {
+        "plane_chip"
+    }
+    fn mask(&self, grid: &ToothGrid) -> DamageMask {
+        let (w, h) = (grid.face_width_m(), grid.tooth_height_m());
+        DamageMask::from_region(grid, self.depth_mm > 0.0, |z, x| {
+            self.removes_m(z * w, (1.0 - x) * h)
+        })
+    }
+}
+
+impl Chip {
+    /// Removed fraction of the tooth volume (thickness-weighted, see
+    /// [`PlaneChip::volume_fraction`]) on `wheel` with face width `face_width_m`.
+    pub fn volume_fraction(&self, wheel: &Wheel, face_width_m: f64) -> f64 {
+        PlaneChip::from_chip(self, face_width_m, wheel.tooth_height_m())
+            .volume_fraction(wheel, face_width_m)
+    }
+}
+
+/// A rectangular region of the (z', x) plane through the whole tooth thickness: removed where
+/// `axial_start_fraction` ≤ z'/W < `axial_end_fraction` and `height_start_fraction` ≤ x/H <
+/// `height_end_fraction` (cell centres). On a grid of N_s slices that is the slices j with
+/// start ≤ (j + ½)/N_s < end, and likewise for the heights.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rectangle {
+    /// Start of the axial range, fraction of the face width from the end face at slice 0, [0, 1).
+    pub axial_start_fraction: f64,
+    /// End of the axial range (exclusive), fraction of the face width, (start, 1].
+    pub axial_end_fraction: f64,
+    /// Start of the height range, fraction of the tooth height above the root circle, [0, 1).
+    pub height_start_fraction: f64,
+    /// End of the height range (exclusive), fraction of the tooth height, (start, 1].
+    pub height_end_fraction: f64,
+}
+
+impl ToothDamage for Rectangle {
+    fn name(&self) -> &str {
+        "rectangle"
+    }
+    fn mask(&self, grid: &ToothGrid) -> DamageMask {
+        let (z0, z1) = (self.axial_start_fraction, self.axial_end_fraction);
+        let (x0, x1) = (self.height_start_fraction, self.height_end_fraction);
+        let mut m = DamageMask::from_region(grid, false, |z, x| {
+            (z0..z1).contains(&z) && (x0..x1).contains(&x)
+        });
+        if z1 > z0 && x1 > x0 {
+            m.remove_if_intact(0.5 * (z0 + z1), 0.5 * (x0 + x1));
+        }
+        m
+    }
+}
+
+/// A surface spall: an elliptical patch of the flank, centred at (`axial_centre_fraction` W,
+/// `height_centre_fraction` H) with axial and radial diameters `axial_size_fraction` W and
+/// `height_size_fraction` H, where the flank makes no contact. Removed where
+/// ((z'/W − c_z) / (a/2))² + ((x/H − c_x) / (h/2))² < 1 (cell centres; the patch is clipped to
+/// the tooth).
+///
+/// The mask is binary over (slice, height) and the mesh consults it only at the contact
+/// point, so the patch's cells are simply removed from contact; the tooth body's stiffness
+/// stays healthy (as it does for every shape here). [`DamageMask::removed_fraction`] of a
+/// spall is the thickness-weighted patch area, not the pit's (small) volume. A patch wholly
+/// below the start of the active profile never meets the contact and leaves the mesh healthy.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Spall {
+    /// Axial position of the patch centre, fraction of the face width from the end face at
+    /// slice 0, [0, 1].
+    pub axial_centre_fraction: f64,
+    /// Height of the patch centre above the root circle, fraction of the tooth height, [0, 1].
+    pub height_centre_fraction: f64,
+    /// Axial diameter of the patch, fraction of the face width, (0, 1].
+    pub axial_size_fraction: f64,
+    /// Radial diameter of the patch, fraction of the tooth height, (0, 1].
+    pub height_size_fraction: f64,
+}
+
+impl ToothDamage for Spall {
+    fn name(&self) -> &str {
+        "spall"
+    }
+    fn mask(&self, grid: &ToothGrid) -> DamageMask {
+        let (cz, cx) = (self.axial_centre_fraction, self.height_centre_fraction);
+        let (az, ax) = (
+            0.5 * self.axial_size_fraction,
+            0.5 * self.height_size_fraction,
+        );
+        let mut m = DamageMask::from_region(grid, false, |z, x| {
+            az > 0.0 && ax > 0.0 && ((z - cz) / az).powi(2) + ((x - cx) / ax).powi(2) < 1.0
+        });
+        if az > 0.0 && ax > 0.0 {
+            m.remove_if_intact(cz, cx);
+        }
+        m
+    }
+}
+
+/// The damage shapes a catalogue file can name, tagged by `kind` (`chip`, `tip_loss`,
+/// `breakage`, `missing`, `plane_chip`, `rectangle`, `spall`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum DamageShape {
     /// [`Chip`].
     Chip(Chip),
@@ -265,6 +597,12 @@ pub enum DamageShape {
     Breakage(Breakage),
     /// [`Missing`].
     Missing(Missing),
+    /// [`PlaneChip`].
+    PlaneChip(PlaneChip),
+    /// [`Rectangle`].
+    Rectangle(Rectangle),
+    /// [`Spall`].
+    Spall(Spall),
 }
 
 impl DamageShape {
@@ -275,10 +613,25 @@ impl DamageShape {
             DamageShape::TipLoss(s) => s,
             DamageShape::Breakage(s) => s,
             DamageShape::Missing(s) => s,
+            DamageShape::PlaneChip(s) => s,
+            DamageShape::Rectangle(s) => s,
+            DamageShape::Spall(s) => s,
         }
     }
-    /// The fractions of the shape with their key names (for checking).
-    pub(crate) fn fractions(&self) -> Vec<(&'static str, f64)> {
+    /// The `kind` key of the shape in a catalogue file.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            DamageShape::Chip(_) => "chip",
+            DamageShape::TipLoss(_) => "tip_loss",
+            DamageShape::Breakage(_) => "breakage",
+            DamageShape::Missing(_) => "missing",
+            DamageShape::PlaneChip(_) => "plane_chip",
+            DamageShape::Rectangle(_) => "rectangle",
+            DamageShape::Spall(_) => "spall",
+        }
+    }
+    /// The parameters of the shape with their catalogue keys, in declaration order.
+    pub fn parameters(&self) -> Vec<(&'static str, f64)> {
         match self {
             DamageShape::Chip(c) => vec![
                 ("width_fraction", c.width_fraction),
@@ -291,7 +644,102 @@ impl DamageShape {
                 ("tip_loss_fraction", b.tip_loss_fraction),
             ],
             DamageShape::Missing(_) => vec![],
+            DamageShape::PlaneChip(p) => {
+                vec![("angle_deg", p.angle_deg), ("depth_mm", p.depth_mm)]
+            }
+            DamageShape::Rectangle(r) => vec![
+                ("axial_start_fraction", r.axial_start_fraction),
+                ("axial_end_fraction", r.axial_end_fraction),
+                ("height_start_fraction", r.height_start_fraction),
+                ("height_end_fraction", r.height_end_fraction),
+            ],
+            DamageShape::Spall(s) => vec![
+                ("axial_centre_fraction", s.axial_centre_fraction),
+                ("height_centre_fraction", s.height_centre_fraction),
+                ("axial_size_fraction", s.axial_size_fraction),
+                ("height_size_fraction", s.height_size_fraction),
+            ],
         }
+    }
+    /// Every problem with the shape's values: (key, what is wrong), empty when valid.
+    pub fn check(&self) -> Vec<(&'static str, String)> {
+        let mut out = Vec::new();
+        let mut need = |key: &'static str, v: f64, ok: bool, range: &str| {
+            if !(v.is_finite() && ok) {
+                out.push((key, format!("must be in {range}, got {v}")));
+            }
+        };
+        let mut order = Vec::new();
+        let frac = |v: f64| v > 0.0 && v <= 1.0;
+        let unit = |v: f64| (0.0..=1.0).contains(&v);
+        match self {
+            DamageShape::Chip(_) | DamageShape::TipLoss(_) | DamageShape::Breakage(_) => {
+                for (key, v) in self.parameters() {
+                    need(key, v, frac(v), "(0, 1]");
+                }
+            }
+            DamageShape::Missing(_) => {}
+            DamageShape::PlaneChip(p) => {
+                need(
+                    "angle_deg",
+                    p.angle_deg,
+                    (0.0..=90.0).contains(&p.angle_deg),
+                    "[0, 90]",
+                );
+                need("depth_mm", p.depth_mm, p.depth_mm > 0.0, "(0, ∞)");
+            }
+            DamageShape::Rectangle(r) => {
+                let pairs = [
+                    (
+                        "axial_start_fraction",
+                        r.axial_start_fraction,
+                        "axial_end_fraction",
+                        r.axial_end_fraction,
+                    ),
+                    (
+                        "height_start_fraction",
+                        r.height_start_fraction,
+                        "height_end_fraction",
+                        r.height_end_fraction,
+                    ),
+                ];
+                for (ka, a, kb, b) in pairs {
+                    need(ka, a, unit(a) && a < 1.0, "[0, 1)");
+                    need(kb, b, unit(b) && b > 0.0, "(0, 1]");
+                    if a.is_finite() && b.is_finite() && a >= b {
+                        order.push((kb, format!("must be greater than {ka} = {a}, got {b}")));
+                    }
+                }
+            }
+            DamageShape::Spall(s) => {
+                need(
+                    "axial_centre_fraction",
+                    s.axial_centre_fraction,
+                    unit(s.axial_centre_fraction),
+                    "[0, 1]",
+                );
+                need(
+                    "height_centre_fraction",
+                    s.height_centre_fraction,
+                    unit(s.height_centre_fraction),
+                    "[0, 1]",
+                );
+                need(
+                    "axial_size_fraction",
+                    s.axial_size_fraction,
+                    frac(s.axial_size_fraction),
+                    "(0, 1]",
+                );
+                need(
+                    "height_size_fraction",
+                    s.height_size_fraction,
+                    frac(s.height_size_fraction),
+                    "(0, 1]",
+                );
+            }
+        }
+        out.extend(order);
+        out
     }
 }
 

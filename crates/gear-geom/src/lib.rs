@@ -30,8 +30,11 @@ pub mod params;
 pub mod slices;
 pub mod wheel;
 
-pub use catalogue::{FaultCatalogue, FaultState};
-pub use damage::{Breakage, Chip, DamageMask, DamageShape, Missing, TipLoss, ToothDamage};
+pub use catalogue::{DamagedTooth, EMBEDDED_FAULTS, FaultCatalogue, FaultState};
+pub use damage::{
+    Breakage, Chip, DamageMask, DamageShape, Missing, PlaneChip, Rectangle, Spall, TipLoss,
+    ToothDamage,
+};
 pub use error::{GeomError, Problem, Result};
 pub use pair::{ContactRatio, GearPair, inverse_involute};
 pub use params::{GearPairParams, Member};
