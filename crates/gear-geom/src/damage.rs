@@ -355,8 +355,10 @@ impl ThicknessProfile {
             total,
         }
     }
-    /// Σ s(x) L(x) / (W Σ s(x)), L(x) the removed axial length at height x (midpoint rule).
-    fn fraction(&self, face_width_m: f64, removed_length: impl Fn(f64) -> f64) -> f64 {
+    /// Σ_i s_i L̄_i / (W Σ_i s_i): s_i the half thickness at the midpoint of height step i and
+    /// L̄_i the mean removed axial length over the step (`removed_length(x_lo, x_hi)`, exact
+    /// for the piecewise-linear L of a plane chip, so the result is continuous in the depth).
+    fn fraction(&self, face_width_m: f64, removed_length: impl Fn(f64, f64) -> f64) -> f64 {
         if self.total <= 0.0 || face_width_m <= 0.0 {
             return 0.0;
         }
@@ -364,10 +366,45 @@ impl ThicknessProfile {
             .half
             .iter()
             .enumerate()
-            .map(|(i, h)| h * removed_length((i as f64 + 0.5) * self.dx).clamp(0.0, face_width_m))
+            .map(|(i, h)| {
+                let lo = i as f64 * self.dx;
+                h * removed_length(lo, lo + self.dx).clamp(0.0, face_width_m)
+            })
             .sum();
         s / (face_width_m * self.total)
     }
+}
+
+/// Mean of clamp(α + β x, 0, w) over x ∈ [lo, hi] (lo < hi), exactly.
+fn mean_clamped_linear(alpha: f64, beta: f64, lo: f64, hi: f64, w: f64) -> f64 {
+    let g = |x: f64| alpha + beta * x;
+    // Antiderivative of clamp(g, 0, w) from lo, on pieces split where g crosses 0 and w.
+    let mut cuts = vec![lo, hi];
+    if beta != 0.0 {
+        for level in [0.0, w] {
+            let x = (level - alpha) / beta;
+            if x > lo && x < hi {
+                cuts.push(x);
+            }
+        }
+    }
+    cuts.sort_by(f64::total_cmp);
+    let total: f64 = cuts
+        .windows(2)
+        .map(|c| {
+            let (a, b) = (c[0], c[1]);
+            let mid = g(0.5 * (a + b));
+            let v = if mid <= 0.0 {
+                0.0
+            } else if mid >= w {
+                w
+            } else {
+                mid // linear on the piece: its mean is the value at the midpoint
+            };
+            v * (b - a)
+        })
+        .sum();
+    total / (hi - lo)
 }
 
 impl PlaneChip {
@@ -396,17 +433,25 @@ impl PlaneChip {
         let (s, c) = sin_cos_deg(self.angle_deg);
         z_m * c + below_tip_m * s < self.depth_m()
     }
-    /// Removed axial length at height `x_m` above the root on a tooth of height `tooth_height_m`
-    /// (not clipped to the face width).
-    fn removed_length_m(&self, tooth_height_m: f64, x_m: f64) -> f64 {
+    /// Mean removed axial length (clipped to `face_width_m`) over the heights [`x_lo`, `x_hi`]
+    /// above the root on a tooth of height `tooth_height_m`: L(x) = clamp((d − (H − x) sin θ)
+    /// / cos θ, 0, W), and W · [H − x < d] at θ = 90°.
+    fn mean_removed_length_m(
+        &self,
+        tooth_height_m: f64,
+        face_width_m: f64,
+        x_lo: f64,
+        x_hi: f64,
+    ) -> f64 {
         let (s, c) = sin_cos_deg(self.angle_deg);
-        let rest = self.depth_m() - (tooth_height_m - x_m) * s;
-        if rest <= 0.0 {
-            0.0
-        } else if c > 0.0 {
-            rest / c
+        let d = self.depth_m();
+        if c > 0.0 {
+            // (d − (H − x) s) / c = α + β x
+            let alpha = (d - tooth_height_m * s) / c;
+            mean_clamped_linear(alpha, s / c, x_lo, x_hi, face_width_m)
         } else {
-            f64::INFINITY
+            let from = (tooth_height_m - d).clamp(x_lo, x_hi);
+            face_width_m * (x_hi - from) / (x_hi - x_lo)
         }
     }
     /// Removed fraction of the flank area W·H (the area of the region in the (z', x) plane), in
@@ -450,11 +495,13 @@ impl PlaneChip {
     /// Removed fraction of the tooth volume on `wheel` with face width `face_width_m`, each
     /// height weighted by the tooth thickness there: ∫ s(x) L(x) dx / (W ∫ s(x) dx) with s the
     /// half thickness and L(x) = min(W, max(0, (d − (H − x) sin θ) / cos θ)) the removed axial
-    /// length (midpoint rule, 20 000 heights). The limit of
+    /// length (20 000 height steps, L averaged exactly over each). The limit of
     /// [`DamageMask::removed_fraction`] on fine grids.
     pub fn volume_fraction(&self, wheel: &Wheel, face_width_m: f64) -> f64 {
         let p = ThicknessProfile::new(wheel);
-        p.fraction(face_width_m, |x| self.removed_length_m(p.height_m, x))
+        p.fraction(face_width_m, |a, b| {
+            self.mean_removed_length_m(p.height_m, face_width_m, a, b)
+        })
     }
     /// The plane chip at `angle_deg` whose [`volume_fraction`](Self::volume_fraction) on
     /// `wheel` (face width `face_width_m`) is `fraction` in (0, 1) (bisection on the depth to
@@ -477,7 +524,9 @@ impl PlaneChip {
         let hi = face_width_m + p.height_m;
         let d = bisect(0.0, hi, |d| {
             let c = Self::from_depth_m(angle_deg, d);
-            p.fraction(face_width_m, |x| c.removed_length_m(p.height_m, x)) - fraction
+            p.fraction(face_width_m, |a, b| {
+                c.mean_removed_length_m(p.height_m, face_width_m, a, b)
+            }) - fraction
         });
         Some(Self::from_depth_m(angle_deg, d))
     }
