@@ -13,6 +13,8 @@
 //! The faulty tooth's damage mask (slice × tooth-height cell) multiplies each slice's stiffness
 //! at the height where that slice touches, before the sum over slices and pairs:
 //! K(s) = Σ_pairs Σ_slices mask · k_slice(u). A missing tooth removes the pair entirely.
+//! Several teeth of either wheel may be damaged: each has its own layer, and a pair whose
+//! pinion and gear teeth are both damaged touches only where both are present.
 //!
 //! ## Tabulation
 //! The per-slice stiffness k(u) = Δb · k_pw(l(u)) is tabulated at `path_points` equally spaced
@@ -141,6 +143,113 @@ impl FaultLayer {
         let i = self.breaks.partition_point(|&b| b <= u);
         self.present[j * self.n_intervals + i]
     }
+
+    /// The layer of a pair touching only where both `self` and `other` are present (the union
+    /// of the breakpoints; `member` and `tooth` are `self`'s).
+    fn intersect(&self, other: &FaultLayer, n_slices: usize, eps_alpha: f64) -> FaultLayer {
+        let mut breaks: Vec<f64> = self.breaks.iter().chain(&other.breaks).copied().collect();
+        breaks.sort_by(f64::total_cmp);
+        breaks.dedup();
+        let n_intervals = breaks.len() + 1;
+        let mut bounds = Vec::with_capacity(n_intervals + 1);
+        bounds.push(0.0);
+        bounds.extend_from_slice(&breaks);
+        bounds.push(eps_alpha);
+        let mut present = Vec::with_capacity(n_slices * n_intervals);
+        for j in 0..n_slices {
+            for w in bounds.windows(2) {
+                let u = 0.5 * (w[0] + w[1]);
+                present.push(self.present(j, u) && other.present(j, u));
+            }
+        }
+        let damaged = (0..n_slices)
+            .filter(|&j| present[j * n_intervals..(j + 1) * n_intervals].contains(&false))
+            .collect();
+        FaultLayer {
+            member: self.member,
+            tooth: self.tooth,
+            breaks,
+            present,
+            n_intervals,
+            all_removed: self.all_removed || other.all_removed,
+            damaged,
+        }
+    }
+}
+
+/// The fault layers of all damaged teeth, looked up by a pair's (pinion tooth, gear tooth).
+#[derive(Debug, Clone, Default)]
+struct FaultLayers {
+    /// One layer per damaged tooth (pinion and gear), in the order given.
+    teeth: Vec<FaultLayer>,
+    /// Per pinion tooth: 1 + index into `teeth`, 0 when intact (empty: no pinion damage).
+    by_pinion: Vec<u32>,
+    /// The same per gear tooth.
+    by_gear: Vec<u32>,
+    /// (pinion entry, gear entry, layer) for the pairs whose teeth are both damaged.
+    both: Vec<(u32, u32, FaultLayer)>,
+}
+
+impl FaultLayers {
+    /// The layers of `layers` (faulty ones only), layers of one tooth merged, with the
+    /// combined layer of every damaged pinion tooth that meets a damaged gear tooth.
+    fn new(layers: Vec<FaultLayer>, teeth: (u32, u32), n_slices: usize, eps_alpha: f64) -> Self {
+        let mut out = Self::default();
+        for l in layers {
+            if !(l.all_removed || l.present.iter().any(|p| !p)) {
+                continue;
+            }
+            match out
+                .teeth
+                .iter_mut()
+                .find(|o| o.member == l.member && o.tooth == l.tooth)
+            {
+                Some(o) => *o = o.intersect(&l, n_slices, eps_alpha),
+                None => out.teeth.push(l),
+            }
+        }
+        for (k, l) in out.teeth.iter().enumerate() {
+            let (table, z) = match l.member {
+                Member::Pinion => (&mut out.by_pinion, teeth.0),
+                Member::Gear => (&mut out.by_gear, teeth.1),
+            };
+            table.resize(z as usize, 0);
+            if let Some(e) = table.get_mut(l.tooth as usize) {
+                *e = k as u32 + 1;
+            }
+        }
+        // Pinion tooth a meets gear tooth b in pair n iff n ≡ a (mod z_p) and n ≡ b (mod z_g),
+        // i.e. iff a ≡ b (mod gcd(z_p, z_g)).
+        let g = gcd(u64::from(teeth.0), u64::from(teeth.1)).max(1);
+        for (ip, lp) in out.teeth.iter().enumerate() {
+            for (ig, lg) in out.teeth.iter().enumerate() {
+                if lp.member == Member::Pinion
+                    && lg.member == Member::Gear
+                    && u64::from(lp.tooth) % g == u64::from(lg.tooth) % g
+                {
+                    let c = lp.intersect(lg, n_slices, eps_alpha);
+                    out.both.push((ip as u32 + 1, ig as u32 + 1, c));
+                }
+            }
+        }
+        out
+    }
+
+    /// The layer of the pair of pinion tooth `tp` and gear tooth `tg`, None when both intact.
+    #[inline]
+    fn of(&self, tp: usize, tg: usize) -> Option<&FaultLayer> {
+        let ip = self.by_pinion.get(tp).copied().unwrap_or(0);
+        let ig = self.by_gear.get(tg).copied().unwrap_or(0);
+        match (ip, ig) {
+            (0, 0) => None,
+            (k, 0) | (0, k) => self.teeth.get(k as usize - 1),
+            (a, b) => self
+                .both
+                .iter()
+                .find(|c| c.0 == a && c.1 == b)
+                .map(|c| &c.2),
+        }
+    }
 }
 
 /// Where one pair sits in the table (the aligned moments' per-slice helper).
@@ -227,7 +336,7 @@ pub struct TabulatedMesh {
     /// needs only Σ k e).
     pre_ep: Vec<[f64; 3]>,
     pre_eg: Vec<[f64; 3]>,
-    fault: Option<FaultLayer>,
+    fault: FaultLayers,
     errors: Option<(ProfileErrors, ProfileErrors)>,
     /// Per tooth, (e_i, e_{i+1} − e_i) along u for the pinion and the gear (gear reversed:
     /// its ŝ = 1 − u/ε_α), `points − 1` intervals per tooth; empty without profile errors.
@@ -280,15 +389,36 @@ impl TabulatedMesh {
     pub fn new(pair: &GearPair, params: &StiffnessParams, fault: &FaultState) -> Result<Self> {
         params.validate()?;
         let model = slice_model(pair, params)?;
-        let grid = pair.tooth_grid(fault.member, params.slices, params.mask_height_cells)?;
-        let mask = fault.mask(&grid);
-        let spec = (!fault.is_healthy()).then_some(FaultSpec {
-            member: fault.member,
-            tooth: fault.tooth,
-            grid: &grid,
-            mask: &mask,
-        });
-        let mut m = Self::with_model(pair, params, model.as_ref(), spec)?;
+        // Every damaged tooth of the state, each on its wheel's grid.
+        let teeth = fault.damaged_teeth();
+        let grid_of = |m: Member| -> Result<Option<ToothGrid>> {
+            Ok(if teeth.iter().any(|t| t.member == m) {
+                Some(pair.tooth_grid(m, params.slices, params.mask_height_cells)?)
+            } else {
+                None
+            })
+        };
+        let grids = (grid_of(Member::Pinion)?, grid_of(Member::Gear)?);
+        let masks: Vec<(&gear_geom::DamagedTooth, &ToothGrid, DamageMask)> = teeth
+            .iter()
+            .filter_map(|t| {
+                let g = match t.member {
+                    Member::Pinion => grids.0.as_ref(),
+                    Member::Gear => grids.1.as_ref(),
+                }?;
+                Some((t, g, t.mask(g)))
+            })
+            .collect();
+        let specs: Vec<FaultSpec<'_>> = masks
+            .iter()
+            .map(|(t, grid, mask)| FaultSpec {
+                member: t.member,
+                tooth: t.tooth,
+                grid,
+                mask,
+            })
+            .collect();
+        let mut m = Self::with_faults(pair, params, model.as_ref(), &specs)?;
         m.name = format!("{}/{}", model.name(), fault.name);
         Ok(m)
     }
@@ -309,6 +439,19 @@ impl TabulatedMesh {
         params: &StiffnessParams,
         model: &dyn SliceStiffness,
         fault: Option<FaultSpec<'_>>,
+    ) -> Result<Self> {
+        Self::with_faults(pair, params, model, fault.as_slice())
+    }
+
+    /// The mesh with any slice model and damage masks on any number of teeth of either wheel
+    /// (none: healthy). Each mask must live on the pair's grid for its wheel with
+    /// `params.slices` slices (a typed error otherwise); two masks on one tooth combine (the
+    /// tooth touches where both are present).
+    pub fn with_faults(
+        pair: &GearPair,
+        params: &StiffnessParams,
+        model: &dyn SliceStiffness,
+        faults: &[FaultSpec<'_>],
     ) -> Result<Self> {
         params.validate()?;
         let cr = pair.contact_ratio();
@@ -361,14 +504,11 @@ impl TabulatedMesh {
         k_tab.push(k_pen + (k_end - k_pen) * du / (eps_alpha - u_pen).max(1e-300));
         let (zp, zg) = (pair.pinion().teeth, pair.gear().teeth);
 
-        let fault = match fault {
-            None => None,
-            Some(f) => Some(Self::fault_layer(pair, params, f, eps_alpha)?),
-        };
-        let faulty = fault
-            .as_ref()
-            .is_some_and(|f| f.all_removed || f.present.iter().any(|p| !p));
-        let fault = fault.filter(|_| faulty);
+        let layers = faults
+            .iter()
+            .map(|f| Self::fault_layer(pair, params, *f, eps_alpha))
+            .collect::<Result<Vec<_>>>()?;
+        let fault = FaultLayers::new(layers, (zp, zg), params.slices, eps_alpha);
 
         let errors = if params.profile_errors {
             let grade = pair.params().din_quality;
@@ -379,12 +519,11 @@ impl TabulatedMesh {
         } else {
             None
         };
-        let stiffness_period = match &fault {
-            Some(f) => match f.member {
-                Member::Pinion => zp,
-                Member::Gear => zg,
-            },
-            None => 1,
+        let stiffness_period = match (fault.by_pinion.is_empty(), fault.by_gear.is_empty()) {
+            (true, true) => 1,
+            (false, true) => zp,
+            (true, false) => zg,
+            (false, false) => (u64::from(zp) / gcd(u64::from(zp), u64::from(zg))) as u32 * zg,
         };
         let period = if errors.is_some() {
             let (a, b) = (u64::from(zp), u64::from(zg));
@@ -643,14 +782,21 @@ impl TabulatedMesh {
         1.0 / self.inv_du
     }
 
-    /// Period of the stiffness alone (1 healthy; z of the damaged wheel with a fault), cycles.
+    /// Period of the stiffness alone (1 healthy; z of the damaged wheel with a fault; the
+    /// least common multiple of z_p and z_g with damage on both wheels), cycles.
     pub fn stiffness_period_cycles(&self) -> u32 {
         self.stiffness_period
     }
 
-    /// The pair index n in [0, z) that carries the damaged tooth (None when healthy).
+    /// The pair index n in [0, z) that carries the (first) damaged tooth (None when healthy).
     pub fn faulty_pair(&self) -> Option<i64> {
-        self.fault.as_ref().map(|f| i64::from(f.tooth))
+        self.fault.teeth.first().map(|f| i64::from(f.tooth))
+    }
+
+    /// The damaged teeth (wheel, tooth index) whose damage reaches the contact, in the order
+    /// given (empty when healthy or when no damage meets the path of contact).
+    pub fn damaged_teeth(&self) -> Vec<(Member, u32)> {
+        self.fault.teeth.iter().map(|f| (f.member, f.tooth)).collect()
     }
 
     /// The profile errors (pinion, gear), when switched on.
@@ -660,25 +806,17 @@ impl TabulatedMesh {
 
     #[inline]
     fn is_faulty(&self, n: i64) -> Option<&FaultLayer> {
-        let f = self.fault.as_ref()?;
-        let z = match f.member {
-            Member::Pinion => self.teeth.0,
-            Member::Gear => self.teeth.1,
-        };
-        (n.rem_euclid(i64::from(z)) == i64::from(f.tooth)).then_some(f)
+        self.fault.of(
+            n.rem_euclid(i64::from(self.teeth.0)) as usize,
+            n.rem_euclid(i64::from(self.teeth.1)) as usize,
+        )
     }
 
-    /// The fault layer when the pair of pinion tooth `tp` and gear tooth `tg` carries the
+    /// The fault layer when the pair of pinion tooth `tp` and gear tooth `tg` carries a
     /// damaged tooth.
     #[inline]
     fn fault_of(&self, tp: usize, tg: usize) -> Option<&FaultLayer> {
-        self.fault.as_ref().filter(|f| {
-            let t = match f.member {
-                Member::Pinion => tp,
-                Member::Gear => tg,
-            };
-            t == f.tooth as usize
-        })
+        self.fault.of(tp, tg)
     }
 
     /// The range of slices j of pair `n` in contact at `s` (empty when none).
@@ -1348,8 +1486,9 @@ impl TabulatedMesh {
                 }
             }
         }
-        // The damaged tooth: where a slice's presence flips, and where it enters and leaves.
-        if let Some(f) = &self.fault {
+        // Each damaged tooth: where a slice's presence flips (a pair with two damaged teeth flips
+        // at a subset of the union of both teeth's flips).
+        for f in &self.fault.teeth {
             let z = i64::from(match f.member {
                 Member::Pinion => self.teeth.0,
                 Member::Gear => self.teeth.1,
