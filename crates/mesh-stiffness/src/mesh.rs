@@ -796,7 +796,11 @@ impl TabulatedMesh {
     /// The damaged teeth (wheel, tooth index) whose damage reaches the contact, in the order
     /// given (empty when healthy or when no damage meets the path of contact).
     pub fn damaged_teeth(&self) -> Vec<(Member, u32)> {
-        self.fault.teeth.iter().map(|f| (f.member, f.tooth)).collect()
+        self.fault
+            .teeth
+            .iter()
+            .map(|f| (f.member, f.tooth))
+            .collect()
     }
 
     /// The profile errors (pinion, gear), when switched on.
