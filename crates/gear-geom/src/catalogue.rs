@@ -40,9 +40,9 @@
 //! | `tip_loss` | `height_fraction` t in (0, 1] | x > H − tH |
 //! | `breakage` | `chip_width_fraction`, `chip_height_fraction`, `tip_loss_fraction`, in (0, 1] | chip ∪ tip loss |
 //! | `missing` | none | the whole tooth |
-//! | `plane_chip` | `angle_deg` θ in [0, 90], `depth_mm` d > 0 | z' cos θ + (H − x) sin θ < d ([`PlaneChip`]) |
-//! | `rectangle` | `axial_start_fraction` < `axial_end_fraction`, `height_start_fraction` < `height_end_fraction`, in [0, 1] | the box, start inclusive, end exclusive ([`Rectangle`]) |
-//! | `spall` | `axial_centre_fraction`, `height_centre_fraction` in [0, 1]; `axial_size_fraction`, `height_size_fraction` in (0, 1] | an elliptical contact patch ([`Spall`]) |
+//! | `plane_chip` | `angle_deg` θ in [0, 90], `depth_mm` d > 0 | z' cos θ + (H − x) sin θ < d ([`PlaneChip`](crate::PlaneChip)) |
+//! | `rectangle` | `axial_start_fraction` < `axial_end_fraction`, `height_start_fraction` < `height_end_fraction`, in [0, 1] | the box, start inclusive, end exclusive ([`Rectangle`](crate::Rectangle)) |
+//! | `spall` | `axial_centre_fraction`, `height_centre_fraction` in [0, 1]; `axial_size_fraction`, `height_size_fraction` in (0, 1] | an elliptical contact patch ([`Spall`](crate::Spall)) |
 //!
 //! Unknown keys are errors. Every error names the file and the key; problems found after
 //! parsing are all listed, each with its key (`state[i].damage.angle_deg`,

@@ -8,6 +8,43 @@
 //! discretisation of the face width, the tooth-height grid on which damage masks live, and the
 //! tooth-damage shapes and fault catalogue (healthy, CT1–CT4, BT1–BT6, MT).
 //!
+//! ## Fault catalogues
+//!
+//! The shipped catalogue (`faults.toml` in this crate, [`EMBEDDED_FAULTS`]) is loaded with
+//! [`FaultCatalogue::embedded`]; a user's file with [`FaultCatalogue::from_path`] or
+//! [`FaultCatalogue::from_toml_str`], checked on load with every problem listed. A state damages
+//! any teeth of the pinion and/or the gear ([`FaultState::damaged_teeth`]) with the shapes of
+//! [`DamageShape`]: the paper's `chip`, `tip_loss`, `breakage` and `missing`, and `plane_chip`
+//! ([`PlaneChip`]: a cut at a given angle to the end face and depth, with the depth for a given
+//! removed volume from [`PlaneChip::for_volume_fraction`]), `rectangle` ([`Rectangle`]) and
+//! `spall` ([`Spall`]: a contact patch). The TOML schema of every shape is in the
+//! [`catalogue`] module docs (and the repository's `docs/faults.md`);
+//! [`FaultCatalogue::content_hash`] and [`FaultState::content_hash`] identify a catalogue's
+//! content for caches.
+//!
+//! ```
+//! use gear_geom::{FaultCatalogue, GearPairParams, Member, ToothDamage};
+//! let text = r#"
+//! [[state]]
+//! name = "CHIP30"
+//! damage = { kind = "plane_chip", angle_deg = 30.0, depth_mm = 1.908471 }
+//!
+//! [[state]]
+//! name = "two-teeth"
+//! member = "pinion"
+//! tooth = [0, 9]
+//! damage = { kind = "spall", axial_centre_fraction = 0.5, height_centre_fraction = 0.6, axial_size_fraction = 0.2, height_size_fraction = 0.1 }
+//! "#;
+//! let cat = FaultCatalogue::from_toml_str("my-faults.toml", text).unwrap();
+//! let pair = GearPairParams::paper_rig().check().unwrap();
+//! cat.check_pair(&pair).unwrap();
+//! assert_eq!(cat.get("two-teeth").unwrap().damaged_teeth().len(), 2);
+//! let grid = pair.tooth_grid(Member::Gear, 60, 100).unwrap();
+//! let chip = cat.get("CHIP30").unwrap().damage().unwrap();
+//! let v = chip.mask(&grid).removed_fraction(&grid, pair.gear());
+//! assert!((v - 0.0147).abs() < 0.0005); // CT2's volume, on this grid
+//! ```
+//!
 //! Units: configs use the units in their key names (mm, degrees); everything in code is SI
 //! (metres, radians).
 //!
