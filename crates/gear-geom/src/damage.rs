@@ -457,20 +457,20 @@ impl PlaneChip {
     /// Removed fraction of the flank area W·H (the area of the region in the (z', x) plane), in
     /// closed form: with a = cos θ, b = sin θ and F(t) = max(t, 0)²,
     /// A = [F(d) − F(d − aW) − F(d − bH) + F(d − aW − bH)] / (2ab) for 0° < θ < 90°,
-    /// min(d, W)·H at θ = 0 and W·min(d, H) at θ = 90°.
+    /// min(d, W)·H at θ = 0 and W·min(d, H) at θ = 90°. (Evaluated as the exact integral of the
+    /// clipped boundary line along the axis it is least steep to, which equals the formula and
+    /// stays accurate near 0° and 90° where the formula cancels.)
     pub fn flank_area_fraction(&self, face_width_m: f64, tooth_height_m: f64) -> f64 {
         let (w, h, d) = (face_width_m, tooth_height_m, self.depth_m());
         if !(w > 0.0 && h > 0.0 && d > 0.0) {
             return 0.0;
         }
         let (b, a) = sin_cos_deg(self.angle_deg);
-        let area = if b == 0.0 {
-            d.min(w) * h
-        } else if a == 0.0 {
-            w * d.min(h)
+        // Region a p + b q < d over p ∈ [0, W] (axial) and q ∈ [0, H] (below the tip).
+        let area = if a >= b {
+            h * mean_clamped_linear(d / a, -b / a, 0.0, h, w)
         } else {
-            let f = |t: f64| t.max(0.0).powi(2);
-            (f(d) - f(d - a * w) - f(d - b * h) + f(d - a * w - b * h)) / (2.0 * a * b)
+            w * mean_clamped_linear(d / b, -a / b, 0.0, w, h)
         };
         (area / (w * h)).clamp(0.0, 1.0)
     }

@@ -646,3 +646,81 @@ fn the_chip_angle_sweep_catalogue_holds_ct2s_volume_at_every_angle() {
         }
     }
 }
+
+#[test]
+fn from_states_checks_like_a_file() {
+    let chip = DamageShape::Chip(Chip {
+        width_fraction: 0.2,
+        height_fraction: 1.5,
+    });
+    let a = FaultState::new("A", Member::Gear, 0, Some(chip));
+    let b = FaultState::new("a", Member::Pinion, 1, None);
+    match FaultCatalogue::from_states("mine", vec![a, b]) {
+        Err(GeomError::Catalogue { origin, problems }) => {
+            assert_eq!(origin, "mine");
+            let s: Vec<String> = problems.iter().map(ToString::to_string).collect();
+            assert!(
+                s.iter()
+                    .any(|p| p.starts_with("state[0].damage.height_fraction")),
+                "{s:?}"
+            );
+            assert!(
+                s.iter()
+                    .any(|p| p.starts_with("state[1].name") && p.contains("duplicate")),
+                "{s:?}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    let ok =
+        FaultCatalogue::from_states("mine", vec![FaultState::new("h", Member::Pinion, 3, None)])
+            .unwrap();
+    assert_eq!(
+        (ok.states()[0].member, ok.states()[0].tooth),
+        (Member::Pinion, 3)
+    );
+}
+
+mod props {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// A deeper plane chip at the same angle removes at least the same cells (corner shapes
+        /// nest) and at least the same volume; every shape removes at least one cell.
+        #[test]
+        fn plane_chips_nest_in_depth(angle in 0.0f64..=90.0, d1 in 0.001f64..20.0, dd in 0.0f64..10.0,
+                                     ns in 1usize..80, nh in 1usize..80) {
+            let grid = ToothGrid::new(Member::Gear, 0.03, 0.05, 0.05675, ns, nh).unwrap();
+            let a = PlaneChip { angle_deg: angle, depth_mm: d1 };
+            let b = PlaneChip { angle_deg: angle, depth_mm: d1 + dd };
+            prop_assert!(b.mask(&grid).material_within(&a.mask(&grid)));
+            prop_assert!(a.mask(&grid).removed_cells() >= 1);
+            let (w, h) = (0.03, 0.00675);
+            prop_assert!(b.flank_area_fraction(w, h) >= a.flank_area_fraction(w, h) - 1e-15);
+        }
+
+        #[test]
+        fn rectangles_and_spalls_never_vanish(z0 in 0.0f64..0.99, dz in 0.001f64..1.0, x0 in 0.0f64..0.99,
+                                              dx in 0.001f64..1.0, ns in 1usize..60, nh in 1usize..60) {
+            let grid = ToothGrid::new(Member::Pinion, 0.03, 0.05, 0.057, ns, nh).unwrap();
+            let r = Rectangle {
+                axial_start_fraction: z0,
+                axial_end_fraction: (z0 + dz).min(1.0),
+                height_start_fraction: x0,
+                height_end_fraction: (x0 + dx).min(1.0),
+            };
+            prop_assert!(DamageShape::Rectangle(r).check().is_empty());
+            prop_assert!(r.mask(&grid).removed_cells() >= 1);
+            let s = Spall {
+                axial_centre_fraction: z0,
+                height_centre_fraction: x0,
+                axial_size_fraction: dz,
+                height_size_fraction: dx,
+            };
+            prop_assert!(DamageShape::Spall(s).check().is_empty());
+            prop_assert!(s.mask(&grid).removed_cells() >= 1);
+        }
+    }
+}
