@@ -109,7 +109,8 @@ pub fn slice_model(pair: &GearPair, params: &StiffnessParams) -> Result<Box<dyn 
     })
 }
 
-/// A damage mask on one tooth, for [`TabulatedMesh::with_model`].
+/// A damage mask on one tooth, for [`TabulatedMesh::with_model`] (one tooth) and
+/// [`TabulatedMesh::with_faults`] (any number of teeth of either wheel).
 #[derive(Debug, Clone, Copy)]
 pub struct FaultSpec<'a> {
     /// The wheel carrying the damaged tooth.
