@@ -1,4 +1,4 @@
-//! The checked gear pair and its derived geometry (SPEC §2; ISO 21771, ISO 6336-1).
+//! The checked gear pair and its derived geometry (ISO 21771, ISO 6336-1).
 
 use std::f64::consts::PI;
 
@@ -79,7 +79,7 @@ impl GearPair {
         let m_n = params.normal_module_mm * 1e-3;
         let alpha_n = params.normal_pressure_angle_deg.to_radians();
         let beta = params.helix_angle_deg.to_radians();
-        // SPEC §2 / ISO 21771: m_t = m_n / cos β, tan α_t = tan α_n / cos β,
+        // ISO 21771: m_t = m_n / cos β, tan α_t = tan α_n / cos β,
         // tan β_b = tan β cos α_t.
         let m_t = m_n / beta.cos();
         let alpha_t = (alpha_n.tan() / beta.cos()).atan();
@@ -395,7 +395,7 @@ impl GearPair {
             Member::Gear => self.gear.base_radius_m.hypot(self.line_of_action_m() - l),
         }
     }
-    /// The face width cut into `n` slices (SPEC §2 multi-slice method).
+    /// The face width cut into `n` slices (the multi-slice method, docs/model.md).
     pub fn slices(&self, n: usize) -> Result<Slices> {
         if n == 0 {
             return Err(GeomError::EmptyGrid {

@@ -3,7 +3,7 @@
 use crate::error::{GeomError, Result};
 use crate::params::Member;
 
-/// The face width cut into slices of equal width (SPEC §2). Slice j is a spur pair whose
+/// The face width cut into slices of equal width (the multi-slice method). Slice j is a spur pair whose
 /// contact lags along the line of action by (z_j + b/2) tan β_b; in mesh cycles that is
 /// (z_j + b/2) tan β_b / p_bt, and the lag across the whole face is b tan β_b / p_bt = ε_β.
 #[derive(Debug, Clone, PartialEq)]

@@ -28,7 +28,7 @@ fn hand_ratios(mn: f64, z1: f64, z2: f64, an_deg: f64, b_deg: f64, b: f64) -> (f
 
 #[test]
 fn paper_rig_contact_ratios() {
-    // The paper's helical rig (Cohen et al.; SPEC §4): 18/35, m_n 3 mm, α_n 20°, β 21.5°,
+    // The paper's helical rig (Cohen et al.): 18/35, m_n 3 mm, α_n 20°, β 21.5°,
     // b 30 mm. Targets from the issue: ε_α ≈ 1.46, ε_β ≈ 1.17, ε_γ ≈ 2.63 (1 %).
     let pair = GearPairParams::paper_rig().check().unwrap();
     let eps = pair.contact_ratio();
