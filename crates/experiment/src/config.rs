@@ -161,9 +161,14 @@ impl CatalogueSource {
         Ok(FaultCatalogue::from_toml_str(&self.origin, &self.text)?)
     }
 
-    /// A stable hash of the catalogue's content (FNV-1a 64 of its text, hex).
+    /// A stable hash of the catalogue's content (hex): gear-geom's canonical content hash, so
+    /// comments and layout do not count and every value does (FNV-1a of the text for a text
+    /// that does not parse).
     pub fn hash(&self) -> String {
-        format!("{:016x}", crate::hash::fnv1a(self.text.as_bytes()))
+        match self.parse() {
+            Ok(c) => format!("{:016x}", c.content_hash()),
+            Err(_) => format!("{:016x}", crate::hash::fnv1a(self.text.as_bytes())),
+        }
     }
 }
 
