@@ -45,6 +45,8 @@ pub fn rig_of(rec: &Record) -> Rig {
         name: "gearlab simulated single-stage rig".to_string(),
         sample_rate_hz: Some(rec.fs_hz),
         channels,
+        channel_names: BTreeMap::new(),
+        sample_rate_from: None,
         tach: TachConfig {
             channel: "tach".to_string(),
             pulses_per_rev: rec.tach_pulses_per_rev,
@@ -75,5 +77,6 @@ pub fn measurement_of(rec: &Record, source: PathBuf, exact_pulses: bool) -> Meas
             })
             .collect(),
         pulse_times_s: exact_pulses.then(|| rec.pulse_times_s.clone()),
+        notes: Vec::new(),
     }
 }

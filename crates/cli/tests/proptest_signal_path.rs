@@ -65,6 +65,7 @@ fn measurement(acc: Vec<f64>, tach: Vec<f64>) -> Measurement {
             },
         ],
         pulse_times_s: None,
+        notes: Vec::new(),
     }
 }
 

@@ -64,6 +64,7 @@ fn record() -> Measurement {
             },
         ],
         pulse_times_s: None,
+        notes: Vec::new(),
     }
 }
 

@@ -60,6 +60,7 @@ fn synthetic() -> Measurement {
             },
         ],
         pulse_times_s: None,
+        notes: Vec::new(),
     }
 }
 

@@ -114,8 +114,79 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A MATLAB `.mat` file is malformed or of an unsupported kind.
+    #[error("{}: .mat: {message}", path.display())]
+    Mat {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// An NI TDMS file is malformed or of an unsupported kind.
+    #[error("{}: TDMS: {message}", path.display())]
+    Tdms {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// A universal file (dataset 58) is malformed or of an unsupported kind.
+    #[error("{}: UFF: {message}", path.display())]
+    Uff {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// The path is not a readable data file (a directory, no extension).
+    #[error("{}: {message}", path.display())]
+    NotAFile {
+        /// The path.
+        path: PathBuf,
+        /// What it is instead.
+        message: String,
+    },
+    /// A file holds more than a reader's cap (bytes of text, rows).
+    #[error("{}: more than {limit} {what} (the limit; raise it with {knob} if the file is meant to be this large)", path.display())]
+    TooLarge {
+        /// The file (or `archive.zip!member`).
+        path: PathBuf,
+        /// What was counted ("bytes of text", "rows").
+        what: String,
+        /// How many were found (at least).
+        found: u64,
+        /// The cap.
+        limit: u64,
+        /// How to raise the cap (an environment variable or option name).
+        knob: &'static str,
+    },
+    /// The file and the rig give different sampling rates.
+    #[error(
+        "{}: the file says {} Hz, the rig's sample_rate_hz says {} Hz (set sample_rate_from = \"file\" or \"rig\" in the rig to say which wins)",
+        path.display(), crate::io::compact(*file_hz), crate::io::compact(*rig_hz)
+    )]
+    RateConflict {
+        /// The file.
+        path: PathBuf,
+        /// The file's rate (Hz).
+        file_hz: f64,
+        /// The rig's rate (Hz).
+        rig_hz: f64,
+    },
+    /// The rig names a channel by a file channel name the file does not have.
+    #[error("{}: channel '{channel}' is the file's channel '{file_channel}', but the file has {}", path.display(), if available.is_empty() { "no channel names".to_string() } else { available.join(", ") })]
+    UnknownFileChannel {
+        /// The file.
+        path: PathBuf,
+        /// The rig's channel name.
+        channel: String,
+        /// The file channel name it asks for.
+        file_channel: String,
+        /// The file's channel names (escaped).
+        available: Vec<String>,
+    },
     /// The file extension is not one this crate reads.
-    #[error("{}: unsupported file type '{ext}' (txt, csv, dat, tsv, zip, wav, npy, json record)", path.display())]
+    #[error("{}: unsupported file type '{ext}' ({})", path.display(), crate::io::EXTENSIONS)]
     UnsupportedFormat {
         /// The file.
         path: PathBuf,
@@ -209,7 +280,8 @@ pub enum Error {
     },
     /// The tachometer signal has too few threshold crossings to give any pulse.
     #[error(
-        "tachometer: found {found} pulse(s), need at least {min} (signal range {min_level}..{max_level})"
+        "tachometer: found {found} pulse(s), need at least {min} (signal range {}..{})",
+        crate::io::compact(*min_level), crate::io::compact(*max_level)
     )]
     NoPulses {
         /// Pulses found.
@@ -265,6 +337,13 @@ impl Error {
             | Error::Zip { .. }
             | Error::Record { .. }
             | Error::UnsupportedFormat { .. }
+            | Error::Mat { .. }
+            | Error::Tdms { .. }
+            | Error::Uff { .. }
+            | Error::NotAFile { .. }
+            | Error::TooLarge { .. }
+            | Error::RateConflict { .. }
+            | Error::UnknownFileChannel { .. }
             | Error::Empty { .. }
             | Error::MissingSampleRate { .. }
             | Error::MissingColumn { .. }

@@ -395,6 +395,14 @@ impl LocalCubic {
     }
 }
 
+/// Most samples of a resampled signal (2²⁸, 2 GiB of `f64`): `samples_per_rev × revolutions`
+/// is checked against it before anything is allocated.
+pub const MAX_ANGULAR_SAMPLES: usize = 1 << 28;
+
+/// Most taps of the anti-alias low-pass (a transition band narrower than this allows is
+/// refused rather than allocated).
+pub const MAX_LOWPASS_TAPS: usize = 1 << 22;
+
 /// How to resample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ResampleOptions {
@@ -483,7 +491,22 @@ pub(crate) fn resample_finite(
             }
             n
         }
-        None => ((fs_hz / f_min).ceil() as usize).max(4).next_power_of_two(),
+        None => {
+            let need = (fs_hz / f_min).ceil();
+            if !(need.is_finite() && need <= MAX_ANGULAR_SAMPLES as f64) {
+                return Err(Error::InvalidParameter {
+                    name: "samples_per_rev",
+                    value: crate::io::compact(need),
+                    message: format!(
+                        "the shaft turns {} times per second at its slowest: {} samples per \
+                         revolution exceed {MAX_ANGULAR_SAMPLES} (check ratio_to_tach)",
+                        crate::io::compact(f_min),
+                        crate::io::compact(need)
+                    ),
+                });
+            }
+            (need as usize).max(4).next_power_of_two()
+        }
     };
     let revolutions = (angle.total_revs() + 1e-9).floor() as usize;
     if revolutions == 0 {
@@ -504,8 +527,18 @@ pub(crate) fn resample_finite(
     } else {
         x
     };
+    let total = revolutions
+        .checked_mul(spr)
+        .filter(|&t| t <= MAX_ANGULAR_SAMPLES)
+        .ok_or_else(|| Error::InvalidParameter {
+            name: "samples_per_rev × revolutions",
+            value: format!("{spr} × {revolutions}"),
+            message: format!(
+                "the resampled signal would exceed {MAX_ANGULAR_SAMPLES} samples; use fewer \
+                 samples per revolution (or check the shaft's ratio_to_tach)"
+            ),
+        })?;
     let coef = spline_coefficients(src);
-    let total = revolutions * spr;
     let step = 1.0 / spr as f64;
     // two passes over the output: the sample positions (fractional input index), then the
     // spline at each; separate loops keep the inversion's and the evaluation's work independent
@@ -715,6 +748,22 @@ pub fn lowpass(x: &[f64], fs_hz: f64, pass_hz: f64, stop_hz: f64) -> Result<Vec<
             name: "lowpass band",
             value: format!("{pass_hz}..{stop_hz} Hz"),
             message: format!("need 0 < pass < stop ≤ fs/2 = {}", 0.5 * fs_hz),
+        });
+    }
+    // order M = (A − 8) / (2.285 Δω) with A = 80 dB (see kaiser_lowpass)
+    let order = 72.0 / (2.285 * 2.0 * std::f64::consts::PI * (stop_hz - pass_hz) / fs_hz);
+    if !(order.is_finite() && order < MAX_LOWPASS_TAPS as f64) {
+        return Err(Error::InvalidParameter {
+            name: "lowpass band",
+            value: format!(
+                "{}..{} Hz",
+                crate::io::compact(pass_hz),
+                crate::io::compact(stop_hz)
+            ),
+            message: format!(
+                "a transition band this narrow at fs = {} Hz needs more than {MAX_LOWPASS_TAPS} taps",
+                crate::io::compact(fs_hz)
+            ),
         });
     }
     let taps = kaiser_lowpass(fs_hz, pass_hz, stop_hz, 80.0);

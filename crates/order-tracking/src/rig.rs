@@ -13,6 +13,18 @@
 //! ratio_to_tach = 1.0                 # speed of this shaft / speed of the tachometer shaft
 //! gear_teeth = [16]
 //! ```
+//!
+//! Formats that name their channels (`.mat` variables, TDMS `group/channel`, UFF58 record 1)
+//! can be mapped by those names instead of column numbers:
+//!
+//! ```toml
+//! [channel_names]                     # rig channel -> the file's channel name
+//! input_side = "phm09/input_side"     # TDMS: group/channel, or just the channel if unique
+//! tach = "tach"
+//! ```
+//!
+//! When a file carries a sampling rate (WAV, TDMS, UFF58, a `.mat` `fs` variable) and the rig
+//! gives another, reading fails unless `sample_rate_from = "file"` or `"rig"` says which wins.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -20,6 +32,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result, RigProblem};
+use crate::io::compact;
 use crate::signals::MeshFilter;
 
 /// A measurement rig: sampling rate, channels, tachometer, shafts and gears.
@@ -33,7 +46,15 @@ pub struct Rig {
     #[serde(default)]
     pub sample_rate_hz: Option<f64>,
     /// Channel name -> 0-based column index in text / `.npy` / WAV files.
+    #[serde(default)]
     pub channels: BTreeMap<String, usize>,
+    /// Channel name -> the file's own name of the channel (formats that name them).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub channel_names: BTreeMap<String, String>,
+    /// Which sampling rate wins when the file's and `sample_rate_hz` differ (default: neither,
+    /// reading fails).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sample_rate_from: Option<RateSource>,
     /// The tachometer.
     pub tach: TachConfig,
     /// Shafts by name.
@@ -45,6 +66,24 @@ pub struct Rig {
     #[serde(default)]
     pub default_channel: Option<String>,
 }
+
+/// Which of two sampling rates wins.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RateSource {
+    /// The rate the file states.
+    File,
+    /// The rig's `sample_rate_hz`.
+    Rig,
+}
+
+/// Accepted sampling rates (Hz): from 1 Hz to 1 GHz.
+pub const SAMPLE_RATE_RANGE_HZ: (f64, f64) = (1.0, 1e9);
+/// Accepted shaft speed ratios to the tachometer shaft: 1e-4 to 1e4 (gear trains of four
+/// 100:1 stages either way).
+pub const RATIO_RANGE: (f64, f64) = (1e-4, 1e4);
+/// Most tachometer pulses per revolution accepted (a 100 000-line encoder).
+pub const MAX_PULSES_PER_REV: u32 = 100_000;
 
 /// The tachometer: its channel, pulses per revolution and the shaft it sits on.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -102,16 +141,30 @@ impl Rig {
     pub fn validate(&self) -> Result<()> {
         let mut p = Vec::new();
         let mut bad = |field: String, message: String| p.push(RigProblem { field, message });
+        let (fs_lo, fs_hi) = SAMPLE_RATE_RANGE_HZ;
         if let Some(fs) = self.sample_rate_hz
-            && !(fs.is_finite() && fs > 0.0)
+            && !(fs.is_finite() && (fs_lo..=fs_hi).contains(&fs))
         {
             bad(
                 "sample_rate_hz".into(),
-                format!("must be positive and finite, got {fs}"),
+                format!(
+                    "must be between {} and {} Hz, got {}",
+                    compact(fs_lo),
+                    compact(fs_hi),
+                    compact(fs)
+                ),
             );
         }
-        if self.channels.is_empty() {
+        if self.channels.is_empty() && self.channel_names.is_empty() {
             bad("channels".into(), "at least one channel is needed".into());
+        }
+        for name in self.channel_names.keys() {
+            if self.channels.contains_key(name) {
+                bad(
+                    format!("channel_names.{name}"),
+                    "is also in [channels]: name it in one table only".into(),
+                );
+            }
         }
         let mut by_col: BTreeMap<usize, &str> = BTreeMap::new();
         for (name, &col) in &self.channels {
@@ -122,14 +175,20 @@ impl Rig {
                 );
             }
         }
-        if !self.channels.contains_key(&self.tach.channel) {
+        if !self.has_channel(&self.tach.channel) {
             bad(
                 "tach.channel".into(),
                 format!("'{}' is not one of [channels]", self.tach.channel),
             );
         }
-        if self.tach.pulses_per_rev == 0 {
-            bad("tach.pulses_per_rev".into(), "must be at least 1".into());
+        if self.tach.pulses_per_rev == 0 || self.tach.pulses_per_rev > MAX_PULSES_PER_REV {
+            bad(
+                "tach.pulses_per_rev".into(),
+                format!(
+                    "must be between 1 and {MAX_PULSES_PER_REV}, got {}",
+                    self.tach.pulses_per_rev
+                ),
+            );
         }
         if let Some(t) = self.tach.threshold
             && !t.is_finite()
@@ -139,7 +198,7 @@ impl Rig {
         if !(self.tach.hysteresis.is_finite() && (0.0..0.5).contains(&self.tach.hysteresis)) {
             bad(
                 "tach.hysteresis".into(),
-                format!("must be in [0, 0.5), got {}", self.tach.hysteresis),
+                format!("must be in [0, 0.5), got {}", compact(self.tach.hysteresis)),
             );
         }
         if self.shafts.is_empty() {
@@ -154,16 +213,22 @@ impl Rig {
                 format!("shafts.{}.ratio_to_tach", self.tach.shaft),
                 format!(
                     "the tachometer shaft must have ratio 1, got {}",
-                    s.ratio_to_tach
+                    compact(s.ratio_to_tach)
                 ),
             ),
             Some(_) => {}
         }
+        let (r_lo, r_hi) = RATIO_RANGE;
         for (name, s) in &self.shafts {
-            if !(s.ratio_to_tach.is_finite() && s.ratio_to_tach > 0.0) {
+            if !(s.ratio_to_tach.is_finite() && (r_lo..=r_hi).contains(&s.ratio_to_tach)) {
                 bad(
                     format!("shafts.{name}.ratio_to_tach"),
-                    format!("must be positive and finite, got {}", s.ratio_to_tach),
+                    format!(
+                        "must be between {} and {}, got {}",
+                        compact(r_lo),
+                        compact(r_hi),
+                        compact(s.ratio_to_tach)
+                    ),
                 );
             }
             if s.gear_teeth.contains(&0) {
@@ -182,7 +247,7 @@ impl Rig {
             );
         }
         if let Some(d) = &self.default_channel
-            && !self.channels.contains_key(d)
+            && !self.has_channel(d)
         {
             bad(
                 "default_channel".into(),
@@ -194,6 +259,83 @@ impl Rig {
         } else {
             Err(Error::InvalidRig(p))
         }
+    }
+
+    /// True when `name` is a channel of the rig (by column or by file name).
+    pub fn has_channel(&self, name: &str) -> bool {
+        self.channels.contains_key(name) || self.channel_names.contains_key(name)
+    }
+
+    /// Questionable but legal choices (each a field and a message), for a caller to print as
+    /// warnings: a gear tooth count twice on one shaft, a shaft with no gear, a ratio that no
+    /// mesh of the shaft's gears with another shaft's explains, the tachometer as the default
+    /// vibration channel.
+    pub fn warnings(&self) -> Vec<RigProblem> {
+        let mut w = Vec::new();
+        for (name, s) in &self.shafts {
+            let mut seen = Vec::new();
+            for &z in &s.gear_teeth {
+                if seen.contains(&z) {
+                    w.push(RigProblem {
+                        field: format!("shafts.{name}.gear_teeth"),
+                        message: format!(
+                            "two gears of {z} teeth: their mesh orders coincide and cannot be told apart"
+                        ),
+                    });
+                }
+                seen.push(z);
+            }
+            if s.gear_teeth.is_empty() {
+                w.push(RigProblem {
+                    field: format!("shafts.{name}.gear_teeth"),
+                    message: "the shaft carries no gear: it can be averaged, but has no mesh \
+                              orders or difference signal"
+                        .into(),
+                });
+            }
+        }
+        // a shaft's ratio should follow from a mesh of one of its gears with one of another
+        // shaft's: ratio_b / ratio_a = z_a / z_b
+        let geared: Vec<(&String, &Shaft)> = self
+            .shafts
+            .iter()
+            .filter(|(_, s)| !s.gear_teeth.is_empty() && s.ratio_to_tach.is_finite())
+            .collect();
+        if geared.len() >= 2 {
+            for (name, s) in &geared {
+                let explained = geared.iter().any(|(other, o)| {
+                    other != name
+                        && s.gear_teeth.iter().any(|&za| {
+                            o.gear_teeth.iter().any(|&zb| {
+                                let want = o.ratio_to_tach * f64::from(zb) / f64::from(za);
+                                (s.ratio_to_tach - want).abs() <= 1e-6 * want.abs()
+                            })
+                        })
+                });
+                if !explained {
+                    w.push(RigProblem {
+                        field: format!("shafts.{name}.ratio_to_tach"),
+                        message: format!(
+                            "{} is not explained by a mesh of its gears {:?} with another shaft's \
+                             gears (speed ratio = inverse tooth ratio); check the teeth and ratios",
+                            compact(s.ratio_to_tach),
+                            s.gear_teeth
+                        ),
+                    });
+                }
+            }
+        }
+        if self.default_channel.as_deref() == Some(self.tach.channel.as_str()) {
+            w.push(RigProblem {
+                field: "default_channel".into(),
+                message: format!(
+                    "'{}' is the tachometer channel: its synchronous average is of the pulse \
+                     train, not of a vibration",
+                    self.tach.channel
+                ),
+            });
+        }
+        w
     }
 
     /// The shaft called `name`.
@@ -220,6 +362,12 @@ impl Rig {
             .filter(|(n, _)| **n != self.tach.channel)
             .min_by_key(|(_, c)| **c)
             .map(|(n, _)| n.as_str())
+            .or_else(|| {
+                self.channel_names
+                    .keys()
+                    .find(|n| **n != self.tach.channel)
+                    .map(String::as_str)
+            })
     }
 
     /// The difference-signal filter of a shaft: its gears, ±2 sidebands, shaft orders 1…7.

@@ -140,14 +140,20 @@ pub fn detect_pulses(x: &[f64], fs_hz: f64, opts: &TachOptions) -> Result<Vec<f6
 
 /// [`detect_pulses`] for a signal already known to be finite.
 pub(crate) fn detect_pulses_finite(x: &[f64], fs_hz: f64, opts: &TachOptions) -> Result<Vec<f64>> {
-    let (lo, hi) = levels(x);
+    let (mut lo, mut hi) = levels(x);
+    let (x_min, x_max) = extremes(x);
+    if !(hi - lo > 0.0) && x_max > x_min {
+        // fewer pulse samples than the 0.1 % tail (a few short pulses in a long record): the
+        // quantile levels coincide, the extremes still show the pulses
+        (lo, hi) = (x_min, x_max);
+    }
     let range = hi - lo;
     if x.len() < 2 || range.is_nan() || range <= 0.0 {
         return Err(Error::NoPulses {
             found: 0,
             min: 2,
-            min_level: lo,
-            max_level: hi,
+            min_level: x_min,
+            max_level: x_max,
         });
     }
     let mid = opts.threshold.unwrap_or(0.5 * (lo + hi));
@@ -179,11 +185,17 @@ pub(crate) fn detect_pulses_finite(x: &[f64], fs_hz: f64, opts: &TachOptions) ->
         return Err(Error::NoPulses {
             found: out.len(),
             min: 2,
-            min_level: lo,
-            max_level: hi,
+            min_level: x_min,
+            max_level: x_max,
         });
     }
     Ok(out)
+}
+
+/// The smallest and largest sample (NaN ignored).
+fn extremes(x: &[f64]) -> (f64, f64) {
+    x.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)))
 }
 
 /// Speed of the tachometer shaft over time: one value per pulse gap, at the gap's middle.

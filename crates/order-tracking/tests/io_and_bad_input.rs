@@ -319,7 +319,9 @@ fn bad_input_is_a_clear_typed_error_naming_file_and_problem() {
     );
 
     // unsupported type, missing file
-    let e = err_of(Path::new("x.mat"), &rig);
+    let p = tmp("x.h5");
+    std::fs::write(&p, "x").unwrap();
+    let e = err_of(&p, &rig);
     assert!(matches!(e, Error::UnsupportedFormat { .. }), "{e}");
     let e = err_of(Path::new("/nonexistent/a.txt"), &rig);
     assert!(

@@ -1,24 +1,32 @@
-//! Signal input and output: text tables, zipped text, WAV, `.npy` and gearlab records.
+//! Signal input and output: text tables, zipped text, WAV, `.npy`, MATLAB `.mat` (v5), NI TDMS,
+//! universal file format 58 (ASCII and binary 58b) and gearlab records.
 //!
 //! [`read_measurement`] is the one entry point: it dispatches on the file extension and maps
-//! the file's columns onto the rig's named channels.
+//! the file's columns onto the rig's named channels (by column index, `[channels]`, or, for the
+//! formats that name their channels, by the file's own names, `[channel_names]`).
 //!
 //! | extension | reader |
 //! | --- | --- |
 //! | `txt`, `csv`, `tsv`, `dat`, `asc` | [`text::read_table`]: whitespace / comma / semicolon columns |
 //! | `zip` | [`text::read_zip_table`]: the single text member of the archive |
 //! | `wav` | [`read_wav`] (hound; integer or float samples, rate from the header) |
-//! | `npy` | [`npy::read_columns`]: 1-D, or 2-D C order as columns |
+//! | `npy` | [`npy::read_columns`]: N-D (at most two non-unit axes), C or Fortran order |
+//! | `mat` | [`mat::read`]: MATLAB v5 / v7 numeric arrays (v7.3 = HDF5 is refused) |
+//! | `tdms` | [`tdms::read`]: NI TDMS numeric channels, rate from `wf_increment` |
+//! | `uff`, `unv` | [`uff::read`]: dataset 58 functions, ASCII or binary 58b |
 //! | `json` | [`record::read`]: a gearlab record (sidecar JSON + `.npy` arrays) |
 
+pub mod mat;
 pub mod npy;
 pub mod record;
+pub mod tdms;
 pub mod text;
+pub mod uff;
 
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::rig::Rig;
+use crate::rig::{RateSource, Rig};
 
 /// One named channel of samples.
 #[derive(Debug, Clone, PartialEq)]
@@ -40,6 +48,9 @@ pub struct Measurement {
     pub channels: Vec<Channel>,
     /// Tachometer pulse times (s), when the file gives them directly (gearlab records).
     pub pulse_times_s: Option<Vec<f64>>,
+    /// How the file was read, when a reader had to decide (e.g. a `(3, N)` array taken as
+    /// three channels); empty for the usual layouts.
+    pub notes: Vec<String>,
 }
 
 impl Measurement {
@@ -77,7 +88,7 @@ impl Measurement {
         if !(self.fs_hz.is_finite() && self.fs_hz > 0.0) {
             return Err(Error::InvalidParameter {
                 name: "fs_hz",
-                value: self.fs_hz.to_string(),
+                value: compact(self.fs_hz),
                 message: "the sampling rate must be positive and finite".into(),
             }
             .in_file(f));
@@ -123,30 +134,123 @@ impl Measurement {
     }
 }
 
+/// Limits on what a reader takes in, checked before the work or the memory is spent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReadOptions {
+    /// Most bytes of text read from a text file or a zip member (default
+    /// [`DEFAULT_MAX_INPUT_BYTES`], or `GEARLAB_MAX_INPUT_BYTES` from the environment).
+    pub max_input_bytes: u64,
+    /// Most rows (samples per channel) taken from any file (default [`DEFAULT_MAX_ROWS`], or
+    /// `GEARLAB_MAX_ROWS` from the environment).
+    pub max_rows: usize,
+}
+
+/// Default cap on the text read from one file or zip member: 2 GiB.
+pub const DEFAULT_MAX_INPUT_BYTES: u64 = 2 << 30;
+/// Default cap on the samples per channel: 2²⁸ (268 million; 2 GiB of `f64` per channel).
+pub const DEFAULT_MAX_ROWS: usize = 1 << 28;
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        let env = |k: &str| std::env::var(k).ok().and_then(|v| v.trim().parse::<u64>().ok());
+        Self {
+            max_input_bytes: env("GEARLAB_MAX_INPUT_BYTES").unwrap_or(DEFAULT_MAX_INPUT_BYTES),
+            max_rows: env("GEARLAB_MAX_ROWS")
+                .and_then(|v| usize::try_from(v).ok())
+                .unwrap_or(DEFAULT_MAX_ROWS),
+        }
+    }
+}
+
+/// What a format reader gives: columns of samples, their names when the file carries them, the
+/// sampling rate when the file carries it, and notes on how the file was read.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Table {
+    /// The columns (channels), all equally long once validated.
+    pub columns: Vec<Vec<f64>>,
+    /// The file's own name of each column (empty when the format has none).
+    pub names: Vec<String>,
+    /// Sampling rate from the file (Hz), if it gives one.
+    pub fs_hz: Option<f64>,
+    /// How the file was read, when that is not obvious (e.g. a channel-major array).
+    pub notes: Vec<String>,
+}
+
+impl Table {
+    /// A table of unnamed columns.
+    pub fn of_columns(columns: Vec<Vec<f64>>) -> Self {
+        Self {
+            columns,
+            ..Self::default()
+        }
+    }
+}
+
+/// Relative difference under which the file's and the rig's sampling rates agree (66666.67 Hz
+/// in a rig and 1/1.5e-5 Hz in a file agree).
+pub const RATE_AGREEMENT: f64 = 1e-6;
+
 /// Maps `columns` of `path` onto the rig's channels.
 pub fn columns_to_measurement(
     path: &Path,
-    mut columns: Vec<Vec<f64>>,
+    columns: Vec<Vec<f64>>,
     fs_from_file: Option<f64>,
     rig: &Rig,
 ) -> Result<Measurement> {
+    table_to_measurement(
+        path,
+        Table {
+            columns,
+            fs_hz: fs_from_file,
+            ..Table::default()
+        },
+        rig,
+    )
+}
+
+/// The sampling rate of a file: the rig's or the file's; when both give one and they differ,
+/// an error unless the rig's `sample_rate_from` says which wins.
+fn sampling_rate(path: &Path, file: Option<f64>, rig: &Rig) -> Result<f64> {
+    match (rig.sample_rate_hz, file) {
+        (Some(r), Some(f)) => {
+            let agree = (r - f).abs() <= RATE_AGREEMENT * r.abs().max(f.abs());
+            match rig.sample_rate_from {
+                _ if agree => Ok(r),
+                Some(RateSource::Rig) => Ok(r),
+                Some(RateSource::File) => Ok(f),
+                None => Err(Error::RateConflict {
+                    path: path.to_path_buf(),
+                    file_hz: f,
+                    rig_hz: r,
+                }),
+            }
+        }
+        (Some(r), None) => Ok(r),
+        (None, Some(f)) => Ok(f),
+        (None, None) => Err(Error::MissingSampleRate {
+            path: path.to_path_buf(),
+        }),
+    }
+}
+
+/// Maps a [`Table`] onto the rig's channels: by column index (`[channels]`) or by the file's
+/// own channel names (`[channel_names]`).
+pub fn table_to_measurement(path: &Path, table: Table, rig: &Rig) -> Result<Measurement> {
+    let Table {
+        mut columns,
+        names,
+        fs_hz: fs_file,
+        notes,
+    } = table;
     if columns.is_empty() || columns.iter().all(|c| c.is_empty()) {
         return Err(Error::Empty {
             path: path.to_path_buf(),
         });
     }
-    let fs_hz = rig
-        .sample_rate_hz
-        .or(fs_from_file)
-        .ok_or_else(|| Error::MissingSampleRate {
-            path: path.to_path_buf(),
-        })?;
+    let fs_hz = sampling_rate(path, fs_file, rig)?;
     let ncol = columns.len();
-    let mut channels = Vec::with_capacity(rig.channels.len());
-    // ascending column order
-    let mut wanted: Vec<(&String, usize)> = rig.channels.iter().map(|(n, c)| (n, *c)).collect();
-    wanted.sort_by_key(|w| w.1);
-    for (name, col) in wanted {
+    let mut wanted: Vec<(&String, usize)> = Vec::with_capacity(rig.channels.len());
+    for (name, &col) in &rig.channels {
         if col >= ncol {
             return Err(Error::MissingColumn {
                 path: path.to_path_buf(),
@@ -155,9 +259,29 @@ pub fn columns_to_measurement(
                 columns: ncol,
             });
         }
+        wanted.push((name, col));
+    }
+    for (name, file_name) in &rig.channel_names {
+        let col = find_named(&names, file_name).ok_or_else(|| Error::UnknownFileChannel {
+            path: path.to_path_buf(),
+            channel: name.clone(),
+            file_channel: file_name.clone(),
+            available: names.iter().map(|n| escape(n.as_bytes(), 80)).collect(),
+        })?;
+        wanted.push((name, col));
+    }
+    // ascending column order; a column read by two rig channels is copied
+    wanted.sort_by_key(|w| w.1);
+    let mut channels: Vec<Channel> = Vec::with_capacity(wanted.len());
+    for (i, (name, col)) in wanted.iter().enumerate() {
+        let data = if wanted.get(i + 1).is_some_and(|n| n.1 == *col) {
+            columns[*col].clone()
+        } else {
+            std::mem::take(&mut columns[*col])
+        };
         channels.push(Channel {
-            name: name.clone(),
-            data: std::mem::take(&mut columns[col]),
+            name: (*name).clone(),
+            data,
         });
     }
     let m = Measurement {
@@ -165,9 +289,55 @@ pub fn columns_to_measurement(
         fs_hz,
         channels,
         pulse_times_s: None,
+        notes,
     };
     m.validate()?;
     Ok(m)
+}
+
+/// The column whose file name is `want`: an exact match, else the unique one whose last
+/// `/`-separated part matches (TDMS `group/channel` named by `channel`).
+fn find_named(names: &[String], want: &str) -> Option<usize> {
+    if let Some(i) = names.iter().position(|n| n == want) {
+        return Some(i);
+    }
+    let mut hits = names
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.rsplit('/').next() == Some(want));
+    match (hits.next(), hits.next()) {
+        (Some((i, _)), None) => Some(i),
+        _ => None,
+    }
+}
+
+/// `bytes` as printable text for a message: control and non-UTF-8 bytes escaped (`\x07`), at
+/// most `max` characters (then `…`).
+pub fn escape(bytes: &[u8], max: usize) -> String {
+    let text = String::from_utf8_lossy(bytes);
+    let mut out = String::new();
+    for (n, c) in text.chars().enumerate() {
+        if n >= max {
+            out.push('…');
+            break;
+        }
+        match c {
+            '\u{FFFD}' => out.push_str("\\?"),
+            c if c.is_control() => out.push_str(&format!("\\x{:02x}", c as u32 & 0xff)),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// A number in a message: plain when short, else in `e` notation (`1e300`, not 301 digits).
+pub fn compact(x: f64) -> String {
+    let plain = x.to_string();
+    if plain.len() <= 12 {
+        plain
+    } else {
+        format!("{x:e}")
+    }
 }
 
 /// Reads a WAV file (integer PCM scaled to ±1, or 32-bit float) as columns, with its rate.
@@ -234,38 +404,94 @@ pub fn write_wav(path: &Path, fs_hz: u32, channels: &[&[f64]]) -> Result<()> {
 /// For a gearlab record the channels keep the record's names and the pulse times it carries;
 /// the rig's column map is not used. Every error names the file.
 pub fn read_measurement(path: impl AsRef<Path>, rig: &Rig) -> Result<Measurement> {
+    read_measurement_with(path, rig, &ReadOptions::default())
+}
+
+/// [`read_measurement`] with explicit [`ReadOptions`] (input caps).
+pub fn read_measurement_with(
+    path: impl AsRef<Path>,
+    rig: &Rig,
+    opts: &ReadOptions,
+) -> Result<Measurement> {
     let path = path.as_ref();
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    match ext.as_str() {
-        "txt" | "csv" | "tsv" | "dat" | "asc" => {
-            let cols = text::read_table(path)?;
-            columns_to_measurement(path, cols, None, rig)
-        }
-        "zip" => {
-            let cols = text::read_zip_table(path)?;
-            columns_to_measurement(path, cols, None, rig)
-        }
-        "wav" => {
-            let (cols, fs) = read_wav(path)?;
-            columns_to_measurement(path, cols, Some(fs), rig)
-        }
-        "npy" => {
-            let cols = npy::read_columns(path)?;
-            columns_to_measurement(path, cols, None, rig)
-        }
-        "json" => {
+    let table = read_table_of(path, opts)?;
+    match table {
+        None => {
             let rec = record::read(path)?;
             let m = rec.into_measurement();
             m.validate()?;
             Ok(m)
         }
-        _ => Err(Error::UnsupportedFormat {
-            path: path.to_path_buf(),
-            ext,
-        }),
+        Some(t) => {
+            if let Some(c) = t.columns.iter().find(|c| c.len() > opts.max_rows) {
+                return Err(Error::TooLarge {
+                    path: path.to_path_buf(),
+                    what: "rows".into(),
+                    found: c.len() as u64,
+                    limit: opts.max_rows as u64,
+                    knob: "GEARLAB_MAX_ROWS",
+                });
+            }
+            table_to_measurement(path, t, rig)
+        }
     }
+}
+
+/// The supported extensions, for messages.
+pub const EXTENSIONS: &str = "txt, csv, tsv, dat, asc, zip, wav, npy, mat, tdms, uff, unv, json (gearlab record)";
+
+/// Reads the file as a [`Table`] by its extension; `None` for a gearlab record (`.json`).
+pub fn read_table_of(path: &Path, opts: &ReadOptions) -> Result<Option<Table>> {
+    match std::fs::metadata(path) {
+        Ok(md) if md.is_dir() => {
+            return Err(Error::NotAFile {
+                path: path.to_path_buf(),
+                message: "is a directory, not a data file".into(),
+            });
+        }
+        Ok(_) => {}
+        Err(e) => return Err(Error::io(path, e)),
+    }
+    let Some(raw_ext) = path.extension() else {
+        return Err(Error::NotAFile {
+            path: path.to_path_buf(),
+            message: format!(
+                "has no file extension, so its format is unknown (name it with one of: {EXTENSIONS})"
+            ),
+        });
+    };
+    let ext = raw_ext.to_string_lossy().to_ascii_lowercase();
+    let t = match ext.as_str() {
+        "txt" | "csv" | "tsv" | "dat" | "asc" => {
+            Table::of_columns(text::read_table_limited(path, opts.max_input_bytes)?)
+        }
+        "zip" => Table::of_columns(text::read_zip_table_limited(path, opts.max_input_bytes)?),
+        "wav" => {
+            let (cols, fs) = read_wav(path)?;
+            Table {
+                columns: cols,
+                fs_hz: Some(fs),
+                ..Table::default()
+            }
+        }
+        "npy" => {
+            let (columns, notes) = npy::read_columns_noted(path)?;
+            Table {
+                columns,
+                notes,
+                ..Table::default()
+            }
+        }
+        "mat" => mat::read(path, opts.max_input_bytes)?,
+        "tdms" => tdms::read(path)?,
+        "uff" | "unv" => uff::read(path)?,
+        "json" => return Ok(None),
+        _ => {
+            return Err(Error::UnsupportedFormat {
+                path: path.to_path_buf(),
+                ext: escape(ext.as_bytes(), 16),
+            });
+        }
+    };
+    Ok(Some(t))
 }

@@ -214,6 +214,8 @@ impl Record {
             name: format!("record {}", self.sidecar_path.display()),
             sample_rate_hz: Some(self.sidecar.fs_hz),
             channels,
+            channel_names: BTreeMap::new(),
+            sample_rate_from: None,
             tach: TachConfig {
                 channel: t.channel.clone(),
                 pulses_per_rev: t.pulses_per_rev,
@@ -236,6 +238,7 @@ impl Record {
             fs_hz: self.sidecar.fs_hz,
             channels: self.channels,
             pulse_times_s: self.pulse_times_s,
+            notes: Vec::new(),
         }
     }
 }
