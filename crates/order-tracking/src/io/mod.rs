@@ -330,11 +330,19 @@ pub fn escape(bytes: &[u8], max: usize) -> String {
     out
 }
 
-/// A number in a message: plain when short, else in `e` notation (`1e300`, not 301 digits).
+/// A number in a message: plain when short, ten significant digits between 1e-4 and 1e9
+/// (`66666.66667`), else in `e` notation (`1e300`, not 301 digits).
 pub fn compact(x: f64) -> String {
     let plain = x.to_string();
     if plain.len() <= 12 {
-        plain
+        return plain;
+    }
+    let a = x.abs();
+    if (1e-4..1e9).contains(&a) {
+        let decimals = (9 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{x:.decimals$}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        s.to_string()
     } else {
         format!("{x:e}")
     }
