@@ -142,7 +142,7 @@ pub fn detect_pulses(x: &[f64], fs_hz: f64, opts: &TachOptions) -> Result<Vec<f6
 pub(crate) fn detect_pulses_finite(x: &[f64], fs_hz: f64, opts: &TachOptions) -> Result<Vec<f64>> {
     let (mut lo, mut hi) = levels(x);
     let (x_min, x_max) = extremes(x);
-    if !(hi - lo > 0.0) && x_max > x_min {
+    if ((hi - lo).is_nan() || hi - lo <= 0.0) && x_max > x_min {
         // fewer pulse samples than the 0.1 % tail (a few short pulses in a long record): the
         // quantile levels coincide, the extremes still show the pulses
         (lo, hi) = (x_min, x_max);
@@ -195,7 +195,9 @@ pub(crate) fn detect_pulses_finite(x: &[f64], fs_hz: f64, opts: &TachOptions) ->
 /// The smallest and largest sample (NaN ignored).
 fn extremes(x: &[f64]) -> (f64, f64) {
     x.iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        })
 }
 
 /// Speed of the tachometer shaft over time: one value per pulse gap, at the gap's middle.

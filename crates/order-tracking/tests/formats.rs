@@ -34,8 +34,11 @@ fn rig() -> Rig {
 
 /// The reference: the text clip cut to the slice's rows.
 fn reference(rig: &Rig) -> Measurement {
-    let mut m = read_measurement(root().join("fixtures/phm09/helical1_30hz_High_1_clip.zip"), rig)
-        .unwrap();
+    let mut m = read_measurement(
+        root().join("fixtures/phm09/helical1_30hz_High_1_clip.zip"),
+        rig,
+    )
+    .unwrap();
     for c in &mut m.channels {
         c.data.truncate(ROWS);
     }
@@ -86,9 +89,15 @@ fn channels_can_be_named_by_the_files_own_names() {
     let start = base.find("[channels]").unwrap();
     let end = base.find("[tach]").unwrap();
     for (f, names) in [
-        ("phm09_slice.tdms", ["phm09/input_side", "output_side", "tach"]),
+        (
+            "phm09_slice.tdms",
+            ["phm09/input_side", "output_side", "tach"],
+        ),
         ("phm09_slice.uff", ["input_side", "output_side", "tach"]),
-        ("phm09_slice_vars.mat", ["input_side", "output_side", "tach"]),
+        (
+            "phm09_slice_vars.mat",
+            ["input_side", "output_side", "tach"],
+        ),
         ("phm09_slice.mat", ["data(:,1)", "data(:,2)", "data(:,3)"]),
     ] {
         let map = format!(
@@ -111,7 +120,10 @@ fn channels_can_be_named_by_the_files_own_names() {
     let e = read_measurement(fx("phm09_slice.tdms"), &rig).unwrap_err();
     let msg = e.to_string();
     assert!(matches!(e, Error::UnknownFileChannel { .. }), "{msg}");
-    assert!(msg.contains("'acc'") && msg.contains("phm09/output_side"), "{msg}");
+    assert!(
+        msg.contains("'acc'") && msg.contains("phm09/output_side"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -123,12 +135,20 @@ fn a_file_rate_that_disagrees_with_the_rig_is_an_error_unless_told_which_wins() 
     let e = read_measurement(fx("phm09_slice.uff"), &wrong).unwrap_err();
     assert!(matches!(e, Error::RateConflict { .. }), "{e}");
     let msg = e.to_string();
-    assert!(msg.contains("66666.6") && msg.contains("50000") && msg.contains("sample_rate_from"), "{msg}");
+    assert!(
+        msg.contains("66666.6") && msg.contains("50000") && msg.contains("sample_rate_from"),
+        "{msg}"
+    );
     wrong.sample_rate_from = Some(order_tracking::rig::RateSource::File);
     let m = read_measurement(fx("phm09_slice.uff"), &wrong).unwrap();
     assert!((m.fs_hz - 1.0 / 1.5e-5).abs() < 1e-6);
     wrong.sample_rate_from = Some(order_tracking::rig::RateSource::Rig);
-    assert_eq!(read_measurement(fx("phm09_slice.uff"), &wrong).unwrap().fs_hz, 50_000.0);
+    assert_eq!(
+        read_measurement(fx("phm09_slice.uff"), &wrong)
+            .unwrap()
+            .fs_hz,
+        50_000.0
+    );
     // no rate in the rig: the file's
     let mut none = rig.clone();
     none.sample_rate_hz = None;

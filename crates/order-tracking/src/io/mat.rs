@@ -102,7 +102,8 @@ fn numbers(ty: u32, d: &[u8], big: bool) -> std::result::Result<Vec<f64>, String
     macro_rules! conv {
         ($t:ty, $n:expr) => {{
             let mut v = Vec::new();
-            v.try_reserve_exact(d.len() / $n).map_err(|e| e.to_string())?;
+            v.try_reserve_exact(d.len() / $n)
+                .map_err(|e| e.to_string())?;
             for c in d.chunks_exact($n) {
                 let mut a = [0u8; $n];
                 a.copy_from_slice(c);
@@ -173,7 +174,9 @@ fn matrix(
             5 => "sparse array",
             _ => "array of unknown class",
         };
-        notes.push(format!("variable '{name}' skipped: a {kind}, not a numeric array"));
+        notes.push(format!(
+            "variable '{name}' skipped: a {kind}, not a numeric array"
+        ));
         return Ok(None);
     }
     if complex {
@@ -222,9 +225,11 @@ pub fn parse(
     }
     let text = &bytes[..116];
     if text.starts_with(b"MATLAB 7.3") || bytes.get(512..516) == Some(b"\x89HDF") {
-        return Err("MAT v7.3 files are HDF5 containers and are not supported; save the data \
+        return Err(
+            "MAT v7.3 files are HDF5 containers and are not supported; save the data \
                     with save(file, vars, '-v7') (or scipy.io.savemat) and read that"
-            .into());
+                .into(),
+        );
     }
     if !text.starts_with(b"MATLAB 5.0") && !text.starts_with(b"MATLAB") {
         return Err(format!(
@@ -379,7 +384,13 @@ mod tests {
     /// A level-5 file built by hand from the format document: header, one uncompressed
     /// `miMATRIX` of class double.
     fn file(name: &str, rows: u32, cols: u32, data: &[f64], big: bool) -> Vec<u8> {
-        let w32 = |v: u32| if big { v.to_be_bytes() } else { v.to_le_bytes() };
+        let w32 = |v: u32| {
+            if big {
+                v.to_be_bytes()
+            } else {
+                v.to_le_bytes()
+            }
+        };
         let mut out = vec![b' '; 116];
         out[..19].copy_from_slice(b"MATLAB 5.0 MAT-file");
         out.extend_from_slice(&[0; 8]);
@@ -391,7 +402,7 @@ mod tests {
             out.extend_from_slice(b"IM");
         }
         let mut m = Vec::new();
-        let mut el = |m: &mut Vec<u8>, ty: u32, d: &[u8]| {
+        let el = |m: &mut Vec<u8>, ty: u32, d: &[u8]| {
             m.extend_from_slice(&w32(ty));
             m.extend_from_slice(&w32(d.len() as u32));
             m.extend_from_slice(d);
@@ -408,7 +419,13 @@ mod tests {
         el(&mut m, 1, name.as_bytes());
         let d: Vec<u8> = data
             .iter()
-            .flat_map(|v| if big { v.to_be_bytes() } else { v.to_le_bytes() })
+            .flat_map(|v| {
+                if big {
+                    v.to_be_bytes()
+                } else {
+                    v.to_le_bytes()
+                }
+            })
             .collect();
         el(&mut m, 9, &d);
         el(&mut out, MI_MATRIX, &m);

@@ -152,7 +152,11 @@ pub const DEFAULT_MAX_ROWS: usize = 1 << 28;
 
 impl Default for ReadOptions {
     fn default() -> Self {
-        let env = |k: &str| std::env::var(k).ok().and_then(|v| v.trim().parse::<u64>().ok());
+        let env = |k: &str| {
+            std::env::var(k)
+                .ok()
+                .and_then(|v| v.trim().parse::<u64>().ok())
+        };
         Self {
             max_input_bytes: env("GEARLAB_MAX_INPUT_BYTES").unwrap_or(DEFAULT_MAX_INPUT_BYTES),
             max_rows: env("GEARLAB_MAX_ROWS")
@@ -446,7 +450,8 @@ pub fn read_measurement_with(
 }
 
 /// The supported extensions, for messages.
-pub const EXTENSIONS: &str = "txt, csv, tsv, dat, asc, zip, wav, npy, mat, tdms, uff, unv, json (gearlab record)";
+pub const EXTENSIONS: &str =
+    "txt, csv, tsv, dat, asc, zip, wav, npy, mat, tdms, uff, unv, json (gearlab record)";
 
 /// Reads the file as a [`Table`] by its extension; `None` for a gearlab record (`.json`).
 pub fn read_table_of(path: &Path, opts: &ReadOptions) -> Result<Option<Table>> {

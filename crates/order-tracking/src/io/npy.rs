@@ -200,14 +200,22 @@ fn precheck(bytes: &[u8]) -> std::result::Result<(usize, Vec<usize>), String> {
         .parse()
         .map_err(|_| format!("malformed header {}", super::escape(text.as_bytes(), 120)))?;
     let py_literal::Value::Dict(items) = value else {
-        return Err(format!("header is not a dict: {}", super::escape(text.as_bytes(), 120)));
+        return Err(format!(
+            "header is not a dict: {}",
+            super::escape(text.as_bytes(), 120)
+        ));
     };
     let get = |key: &str| {
         items
             .iter()
             .find(|(k, _)| k.as_string().is_some_and(|s| s == key))
             .map(|(_, v)| v)
-            .ok_or_else(|| format!("header has no '{key}': {}", super::escape(text.as_bytes(), 120)))
+            .ok_or_else(|| {
+                format!(
+                    "header has no '{key}': {}",
+                    super::escape(text.as_bytes(), 120)
+                )
+            })
     };
     match get("fortran_order")? {
         py_literal::Value::Boolean(_) => {}
@@ -324,7 +332,8 @@ mod tests {
     use super::*;
 
     fn header(descr: &str, fortran: &str, shape: &str) -> Vec<u8> {
-        let dict = format!("{{'descr': '{descr}', 'fortran_order': {fortran}, 'shape': {shape}, }}");
+        let dict =
+            format!("{{'descr': '{descr}', 'fortran_order': {fortran}, 'shape': {shape}, }}");
         let unpadded = 10 + dict.len() + 1;
         let pad = (64 - unpadded % 64) % 64;
         let mut out = MAGIC.to_vec();

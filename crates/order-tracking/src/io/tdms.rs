@@ -154,16 +154,22 @@ pub fn parse(bytes: &[u8]) -> std::result::Result<Vec<(String, Vec<f64>, Option<
                 .and_then(|n| body.checked_add(n))
                 .filter(|&e| e <= bytes.len())
                 .ok_or_else(|| {
-                    format!("segment {segment}: next-segment offset {next} is past the end of the file")
+                    format!(
+                        "segment {segment}: next-segment offset {next} is past the end of the file"
+                    )
                 })?
         };
         let raw_start = usize::try_from(raw_off)
             .ok()
             .and_then(|n| body.checked_add(n))
             .filter(|&e| e <= seg_end)
-            .ok_or_else(|| format!("segment {segment}: raw-data offset {raw_off} is past the segment"))?;
+            .ok_or_else(|| {
+                format!("segment {segment}: raw-data offset {raw_off} is past the segment")
+            })?;
         if toc & TOC_DAQMX != 0 {
-            return Err(format!("segment {segment}: DAQmx raw data is not supported"));
+            return Err(format!(
+                "segment {segment}: DAQmx raw data is not supported"
+            ));
         }
         let big = toc & TOC_BIG_ENDIAN != 0;
         if toc & TOC_NEW_OBJ_LIST != 0 {
@@ -445,7 +451,8 @@ mod tests {
                 raw.extend_from_slice(&x.to_le_bytes());
             }
         }
-        let toc = TOC_META | TOC_RAW | TOC_NEW_OBJ_LIST | if interleaved { TOC_INTERLEAVED } else { 0 };
+        let toc =
+            TOC_META | TOC_RAW | TOC_NEW_OBJ_LIST | if interleaved { TOC_INTERLEAVED } else { 0 };
         let mut out = b"TDSm".to_vec();
         out.extend_from_slice(&toc.to_le_bytes());
         out.extend_from_slice(&4713u32.to_le_bytes());
@@ -476,7 +483,12 @@ mod tests {
     fn lying_sizes_are_errors_not_allocations() {
         let mut f = segment(false, &[1.0; 4], &[2.0; 4]);
         // claim 2^40 values for channel a
-        let at = f.windows(8).position(|w| w == "/'g'/'a'".as_bytes()).unwrap() + 8 + 12;
+        let at = f
+            .windows(8)
+            .position(|w| w == "/'g'/'a'".as_bytes())
+            .unwrap()
+            + 8
+            + 12;
         f[at..at + 8].copy_from_slice(&(1u64 << 40).to_le_bytes());
         let e = parse(&f).unwrap_err();
         assert!(e.contains("raw data") || e.contains("overflows"), "{e}");

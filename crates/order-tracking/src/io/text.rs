@@ -263,7 +263,10 @@ mod tests {
     fn decimal_commas_are_named() {
         for t in ["0,027 0,0026\n0,028 0,0027\n", "0,027;0,0026\n", "1;2,5\n"] {
             let e = parse_table(Path::new("eu.csv"), t).unwrap_err().to_string();
-            assert!(e.starts_with("eu.csv:1:") && e.contains("decimal commas"), "{e}");
+            assert!(
+                e.starts_with("eu.csv:1:") && e.contains("decimal commas"),
+                "{e}"
+            );
         }
         // a plain CSV of integers is not mistaken for decimal commas
         let c = parse_table(Path::new("ok.csv"), "1,5\n2,6\n").unwrap();

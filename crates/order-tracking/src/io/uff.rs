@@ -51,7 +51,7 @@ fn next_line(b: &[u8], pos: usize) -> Option<(usize, usize, usize)> {
     Some((pos, text_end, next))
 }
 
-fn field<'a>(line: &'a str, from: usize, width: usize) -> &'a str {
+fn field(line: &str, from: usize, width: usize) -> &str {
     let s = from.min(line.len());
     let e = (from + width).min(line.len());
     line.get(s..e).unwrap_or("").trim()
@@ -107,7 +107,11 @@ pub fn parse(b: &[u8]) -> std::result::Result<(Vec<Function>, Vec<String>), Stri
             };
             lineno += 1;
             pos = n;
-            if b[s..e].iter().filter(|c| !c.is_ascii_whitespace()).eq(b"-1".iter()) {
+            if b[s..e]
+                .iter()
+                .filter(|c| !c.is_ascii_whitespace())
+                .eq(b"-1".iter())
+            {
                 break;
             }
         }
@@ -157,11 +161,7 @@ fn function(
     let name = {
         let n = rec[0].trim();
         if n.is_empty() || n.eq_ignore_ascii_case("NONE") {
-            format!(
-                "node {} dir {}",
-                field(r6, 41, 10),
-                field(r6, 51, 4)
-            )
+            format!("node {} dir {}", field(r6, 41, 10), field(r6, 51, 4))
         } else {
             escape(n.as_bytes(), 80)
         }
@@ -176,7 +176,9 @@ fn function(
         let fp: u32 = num(tok_at(1), "58b float format").map_err(ctx)?;
         let nbytes: usize = num(tok_at(3), "58b byte count").map_err(ctx)?;
         if fp != 2 {
-            return Err(ctx(format!("58b float format {fp} (only 2, IEEE 754, is read)")));
+            return Err(ctx(format!(
+                "58b float format {fp} (only 2, IEEE 754, is read)"
+            )));
         }
         let big = match order {
             1 => false,
@@ -193,15 +195,24 @@ fn function(
                 b.len() - pos
             )));
         }
-        vals.try_reserve_exact(total).map_err(|e| ctx(e.to_string()))?;
+        vals.try_reserve_exact(total)
+            .map_err(|e| ctx(e.to_string()))?;
         for c in b[pos..pos + need].chunks_exact(size) {
             let v = if double {
                 let mut a = [0u8; 8];
                 a.copy_from_slice(c);
-                if big { f64::from_be_bytes(a) } else { f64::from_le_bytes(a) }
+                if big {
+                    f64::from_be_bytes(a)
+                } else {
+                    f64::from_le_bytes(a)
+                }
             } else {
                 let a = [c[0], c[1], c[2], c[3]];
-                (if big { f32::from_be_bytes(a) } else { f32::from_le_bytes(a) }) as f64
+                (if big {
+                    f32::from_be_bytes(a)
+                } else {
+                    f32::from_le_bytes(a)
+                }) as f64
             };
             vals.push(v);
         }
@@ -219,7 +230,8 @@ fn function(
     } else {
         // values can be at most one per 13 characters of the remaining file
         let cap = total.min((b.len() - pos) / 13 + 1);
-        vals.try_reserve_exact(cap).map_err(|e| ctx(e.to_string()))?;
+        vals.try_reserve_exact(cap)
+            .map_err(|e| ctx(e.to_string()))?;
         loop {
             let (s, e, n) = next_line(b, pos).ok_or_else(|| ctx("no closing '    -1'".into()))?;
             lineno += 1;
@@ -263,9 +275,17 @@ fn function(
     } else {
         let x: Vec<f64> = vals.iter().step_by(2).copied().collect();
         let y: Vec<f64> = vals.iter().skip(1).step_by(2).copied().collect();
-        let dx = if x.len() > 1 { (x[x.len() - 1] - x[0]) / (x.len() - 1) as f64 } else { 0.0 };
-        if x.windows(2).any(|w| ((w[1] - w[0]) - dx).abs() > 1e-6 * dx.abs()) {
-            return Err(ctx("unevenly spaced abscissa: only uniformly sampled functions are read".into()));
+        let dx = if x.len() > 1 {
+            (x[x.len() - 1] - x[0]) / (x.len() - 1) as f64
+        } else {
+            0.0
+        };
+        if x.windows(2)
+            .any(|w| ((w[1] - w[0]) - dx).abs() > 1e-6 * dx.abs())
+        {
+            return Err(ctx(
+                "unevenly spaced abscissa: only uniformly sampled functions are read".into(),
+            ));
         }
         (y, dx)
     };
@@ -315,7 +335,9 @@ mod tests {
     fn ascii(name: &str, data: &[f64]) -> String {
         let mut s = String::from("    -1\n    58\n");
         s.push_str(&format!("{name}\nNONE\nNONE\nNONE\nNONE\n"));
-        s.push_str("    1         0    0         0       NONE         1   3       NONE         0   0\n");
+        s.push_str(
+            "    1         0    0         0       NONE         1   3       NONE         0   0\n",
+        );
         s.push_str(&format!(
             "{:10}{:10}{:10}{:13.5e}{:13.5e}{:13.5e}\n",
             4,
