@@ -1,4 +1,5 @@
-//! Fuzz target: the binary readers. The first byte picks the format (npy, WAV, zipped text);
+//! Fuzz target: the binary readers. The first byte picks the format (npy, WAV, zipped text,
+//! MATLAB .mat, TDMS, UFF);
 //! the rest is written to a scratch file and read back through `read_measurement` (which
 //! dispatches on the extension, reads, maps the columns and validates). Any bytes must give a
 //! measurement or a typed error naming the file, never a panic or an abort.
@@ -21,10 +22,13 @@ fuzz_target!(|data: &[u8]| {
     let Some((&which, body)) = data.split_first() else {
         return;
     };
-    let ext = match which % 3 {
+    let ext = match which % 6 {
         0 => "npy",
         1 => "wav",
-        _ => "zip",
+        2 => "zip",
+        3 => "mat",
+        4 => "tdms",
+        _ => "uff",
     };
     let path = scratch(ext);
     if std::fs::write(&path, body).is_err() {

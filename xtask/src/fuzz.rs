@@ -14,7 +14,15 @@ use std::process::{Command, Stdio};
 use crate::root;
 
 /// The fuzz targets (binaries of `fuzz/Cargo.toml`).
-pub const TARGETS: [&str; 4] = ["config_toml", "text_table", "file_readers", "tacho"];
+pub const TARGETS: [&str; 7] = [
+    "config_toml",
+    "text_table",
+    "file_readers",
+    "tacho",
+    "mat",
+    "tdms",
+    "uff",
+];
 
 /// What to run.
 #[derive(Debug, Clone)]

@@ -155,3 +155,71 @@ fn a_file_rate_that_disagrees_with_the_rig_is_an_error_unless_told_which_wins() 
     let m = read_measurement(fx("phm09_slice.tdms"), &none).unwrap();
     assert!((m.fs_hz - 66666.67).abs() < 1e-6, "{}", m.fs_hz);
 }
+
+/// The small files in `fuzz/seeds/` (written by scipy, nptdms and pyuff) exercise the other
+/// numeric types and the skipped kinds: they read as written.
+#[test]
+fn other_types_and_skipped_kinds_from_the_fuzz_seeds() {
+    let seeds = root().join("fuzz/seeds");
+    let x = |i: usize| (i as f64 * 0.3).sin();
+    // a f64 column, b f32 column, i int16 column; c (char) and s (struct) skipped with notes
+    let b = std::fs::read(seeds.join("mat/small_vars.mat")).unwrap();
+    let (vars, notes) = order_tracking::io::mat::parse(&b, 1 << 20).unwrap();
+    let t = order_tracking::io::mat::to_table(vars, notes).unwrap();
+    assert_eq!(t.names, ["a", "b", "i"]);
+    assert_eq!(t.columns[0][3], x(3));
+    assert_eq!(t.columns[1][3], ((3.0f64 * 0.3).cos() as f32) as f64);
+    assert_eq!(t.columns[2], (0..40).map(f64::from).collect::<Vec<_>>());
+    assert!(
+        t.notes
+            .iter()
+            .any(|n| n.contains("'c'") && n.contains("char")),
+        "{:?}",
+        t.notes
+    );
+    assert!(
+        t.notes
+            .iter()
+            .any(|n| n.contains("'s'") && n.contains("struct")),
+        "{:?}",
+        t.notes
+    );
+    // compressed, with the rate variable
+    let b = std::fs::read(seeds.join("mat/small_compressed.mat")).unwrap();
+    let (vars, notes) = order_tracking::io::mat::parse(&b, 1 << 20).unwrap();
+    let t = order_tracking::io::mat::to_table(vars, notes).unwrap();
+    assert_eq!(t.fs_hz, Some(1000.0));
+    assert_eq!(t.columns.len(), 3);
+    // TDMS integer and float32 channels
+    let b = std::fs::read(seeds.join("tdms/int_types.tdms")).unwrap();
+    let c = order_tracking::io::tdms::parse(&b).unwrap();
+    let names: Vec<&str> = c.iter().map(|c| c.0.as_str()).collect();
+    assert_eq!(names, ["g/i16", "g/u32", "g/f32"]);
+    for ch in &c {
+        assert_eq!(ch.1, (0..10).map(f64::from).collect::<Vec<_>>(), "{}", ch.0);
+    }
+    // two segments of three channels
+    let b = std::fs::read(seeds.join("tdms/two_segments.tdms")).unwrap();
+    let c = order_tracking::io::tdms::parse(&b).unwrap();
+    assert_eq!(c.len(), 3);
+    assert_eq!(c[0].1.len(), 40);
+    assert_eq!(c[0].1[25], x(25));
+    // UFF ASCII (12 significant digits, %20.11e) and binary (exact) agree to 1e-11
+    let a = order_tracking::io::uff::parse(&std::fs::read(seeds.join("uff/ascii.uff")).unwrap())
+        .unwrap()
+        .0;
+    let bb = order_tracking::io::uff::parse(&std::fs::read(seeds.join("uff/binary.uff")).unwrap())
+        .unwrap()
+        .0;
+    assert_eq!(a.len(), 2);
+    assert_eq!(bb[0].data[7], x(7));
+    for (fa, fb) in a.iter().zip(&bb) {
+        assert_eq!(
+            (fa.name.as_str(), fa.increment),
+            (fb.name.as_str(), fb.increment)
+        );
+        for (u, v) in fa.data.iter().zip(&fb.data) {
+            assert!((u - v).abs() <= 1e-11 * v.abs().max(1e-3), "{u} {v}");
+        }
+    }
+}
