@@ -196,9 +196,22 @@ fn precheck(bytes: &[u8]) -> std::result::Result<(usize, Vec<usize>), String> {
     let text = std::str::from_utf8(&bytes[start..end])
         .map_err(|_| "header is not text".to_string())?
         .trim_end();
-    let value: py_literal::Value = text
-        .parse()
-        .map_err(|_| format!("malformed header {}", super::escape(text.as_bytes(), 120)))?;
+    let value: py_literal::Value = text.parse().map_err(|_| {
+        // name the usual culprit: a misspelt boolean
+        let flag = text
+            .split_once("'fortran_order':")
+            .map(|(_, r)| r.trim_start())
+            .and_then(|r| r.split([',', '}']).next())
+            .map(str::trim)
+            .filter(|v| *v != "True" && *v != "False");
+        match flag {
+            Some(v) => format!(
+                "malformed header: 'fortran_order' must be True or False, got '{}'",
+                super::escape(v.as_bytes(), 20)
+            ),
+            None => format!("malformed header {}", super::escape(text.as_bytes(), 120)),
+        }
+    })?;
     let py_literal::Value::Dict(items) = value else {
         return Err(format!(
             "header is not a dict: {}",
