@@ -83,3 +83,16 @@ fn truncated_wav_is_a_typed_error() {
         Ok(m) => panic!("truncated WAV accepted with {} samples", m.len()),
     }
 }
+
+/// fuzz target `tdms`, artifact `crash-0e5f15a6…` (kept in `fuzz/regressions/tdms/`): an
+/// interleaved segment whose channels announce different value counts. `tdms::read_raw` walked
+/// the rows with the first channel's count and indexed past the segment ("range end index 102
+/// out of range for slice of length 100") before its equal-count check ran. Fix: check first.
+#[test]
+fn tdms_fuzz_crash_0e5f15a6_is_not_a_panic() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions/tdms");
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let b = std::fs::read(e.unwrap().path()).unwrap();
+        let _ = order_tracking::io::tdms::parse(&b);
+    }
+}

@@ -299,14 +299,22 @@ fn read_raw(
             raw.len()
         ));
     }
+    if interleaved {
+        let first = chans[active[0]].count;
+        if active.iter().any(|&i| chans[i].count != first) {
+            return Err(format!(
+                "segment {segment}: interleaved channels of different lengths"
+            ));
+        }
+    }
     let chunks = raw.len() / chunk;
-    for (k, &i) in active.iter().enumerate() {
+    for &i in active {
+        // bounded by the segment's bytes: count × size × chunks ≤ raw.len()
         let add = (chans[i].count as usize).saturating_mul(chunks);
         chans[i]
             .data
             .try_reserve(add)
             .map_err(|e| format!("segment {segment}: {e}"))?;
-        let _ = k;
     }
     for ci in 0..chunks {
         let base = ci * chunk;
@@ -334,14 +342,6 @@ fn read_raw(
                 }
                 off += n * sz;
             }
-        }
-    }
-    if interleaved {
-        let first = chans[active[0]].count;
-        if active.iter().any(|&i| chans[i].count != first) {
-            return Err(format!(
-                "segment {segment}: interleaved channels of different lengths"
-            ));
         }
     }
     Ok(())
