@@ -11,12 +11,17 @@
 //!   `gearlab simulate`; `--check` regenerates into a temporary folder and compares.
 //! - `fuzz [--seconds N]`: runs every cargo-fuzz target in `fuzz/` for N seconds (default 60).
 //!   Not part of `ci`.
+//! - `phm09 --data DIR [--out DIR]`: the PHM09 study of `docs/phm09-study.md` (file-level
+//!   splits run 1 / run 2, both channels, one model mixing speeds and loads) on the PHM09
+//!   helical zips in DIR; writes `study.md` and each evaluation under `target/phm09`. Not
+//!   part of `ci`.
 //! - `tidy`: no `.unwrap()`/`.expect(`/`panic!(` in the library crates' non-test code (also a
 //!   `#[test]`, so `cargo test` runs it).
 
 mod fixtures;
 mod fuzz;
 mod gearlab;
+mod phm09;
 mod regress;
 mod tidy;
 
@@ -30,6 +35,7 @@ tasks:
   regress [--bless]    compare fixture metrics with fixtures/golden (--bless rewrites them)
   fixtures [--check]   regenerate fixtures/sim from fixed seeds (--check: compare only)
   fuzz [--seconds N]   run each cargo-fuzz target for N s (default 60); not part of ci
+  phm09 --data DIR     the PHM09 study (docs/phm09-study.md) on the helical zips in DIR
   tidy                 no unwrap/expect/panic! in library crates' non-test code";
 
 fn main() -> ExitCode {
@@ -42,6 +48,7 @@ fn main() -> ExitCode {
         "fixtures" => flags(rest, &["--check"]).and_then(|f| fixtures::run(f.contains(&"--check"))),
         "fuzz" => fuzz_args(rest).and_then(fuzz::run),
         "tidy" => tidy_task(),
+        "phm09" => phm09::parse(rest).and_then(|o| phm09::run(&o)),
         "help" | "--help" | "-h" => {
             println!("{HELP}");
             Ok(())

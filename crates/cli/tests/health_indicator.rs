@@ -52,8 +52,11 @@ fn fit(dir: &Path) -> PathBuf {
         model.to_str().unwrap(),
     ]);
     assert!(ok, "{v}");
-    // Every gear of the rig, both HIs: 16 (input), 48 + 24 (idler), 40 (output).
-    assert_eq!(v["models"].as_array().unwrap().len(), 8);
+    // Every gear of the rig, traditional and sensitive HI: 16 (input), 48 + 24 (idler), 40
+    // (output) = 8; the own-orders HI of the gears that own orders: the idler's 24 (odd
+    // harmonics, orders not divisible by the image period 3) and the output's 40 (orders not
+    // divisible by 5) = 2; the shaft-order HI of each of the 3 shafts = 3.
+    assert_eq!(v["models"].as_array().unwrap().len(), 13);
     model
 }
 

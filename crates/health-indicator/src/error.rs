@@ -97,12 +97,33 @@ pub enum Error {
         reason: String,
     },
     /// A model file of another format version.
-    #[error("model format version {found}, this build reads version {expected}")]
+    #[error(
+        "model format version {found}, this build reads versions 1..={expected}; refit the model \
+         with this build's `gearlab fit`"
+    )]
     ModelVersion {
         /// Version in the file.
         found: u64,
         /// Version this build writes and reads.
         expected: u64,
+    },
+    /// A manifest (CSV of files and their operating conditions) is malformed.
+    #[error("manifest row {row}, column `{column}`: {message}")]
+    Manifest {
+        /// 1-based line of the manifest (the header is line 1).
+        row: usize,
+        /// Column name (or `header`).
+        column: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A file's operating-condition label has no healthy reference in the model.
+    #[error("condition `{label}` has no healthy reference in the model (known: {known})")]
+    UnknownCondition {
+        /// The label asked for.
+        label: String,
+        /// The labels the model knows, comma separated.
+        known: String,
     },
     /// No model in a set matches the requested gear or HI.
     #[error("no model for {0}")]

@@ -361,3 +361,209 @@ pub fn evaluate_split(
         model,
     ))
 }
+
+/// The outcome of one test file in a file-level evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FileOutcome {
+    /// File.
+    pub file: String,
+    /// Health state label (`healthy` for the held-out healthy files).
+    pub state: String,
+    /// Condition label.
+    pub condition: String,
+    /// Speed of the reference it was scored against (the evaluated gear's shaft), rev/s.
+    pub reference_speed_hz: f64,
+    /// Block σ of the evaluated HI.
+    pub block_sigmas: Vec<f64>,
+    /// File σ of the evaluated HI.
+    pub file_sigma: f64,
+    /// Alarm and localisation.
+    pub localisation: crate::localise::Localisation,
+    /// The expected diagnosis, when known.
+    pub expect: Option<crate::condition::Expect>,
+}
+
+impl FileOutcome {
+    /// Gear evidence minus other evidence (the quantity the localisation rule compares with
+    /// 0); `-∞` without a candidate gear.
+    pub fn gear_margin(&self) -> f64 {
+        self.localisation
+            .gear_sigma
+            .map_or(f64::NEG_INFINITY, |g| g - self.localisation.other_sigma)
+    }
+}
+
+/// Per-state summary of a file-level evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FileStateSummary {
+    /// State label.
+    pub state: String,
+    /// Files.
+    pub n_files: usize,
+    /// ROC AUC of the state's blocks against the held-out healthy blocks (`None` for the
+    /// healthy row).
+    pub auc: Option<f64>,
+    /// The AUC is below 0.5: the HI ranks this state *below* healthy.
+    pub auc_below_half: bool,
+    /// Median file σ.
+    pub median_sigma: f64,
+    /// Fraction of files that alarm (for the healthy row: the false-alarm rate).
+    pub alarm_rate: f64,
+    /// Fraction of files whose localisation matches the expectation (`None` without one).
+    pub localisation_accuracy: Option<f64>,
+}
+
+/// One cell of a file-level evaluation: the files of one state, condition and reference speed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cell {
+    /// State label.
+    pub state: String,
+    /// Condition label.
+    pub condition: String,
+    /// Reference speed, rev/s.
+    pub reference_speed_hz: f64,
+    /// Files.
+    pub files: Vec<String>,
+    /// AUC of the cell's blocks against the held-out healthy blocks of the same condition and
+    /// reference (all held-out healthy blocks when that cell is empty); `None` for healthy.
+    pub auc: Option<f64>,
+    /// Median file σ.
+    pub median_sigma: f64,
+    /// Alarms among the files.
+    pub alarms: usize,
+    /// Kind of each file.
+    pub kinds: Vec<String>,
+    /// Named gear of each file (`-` when none).
+    pub gears: Vec<String>,
+}
+
+/// The summary of a file-level evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FileEvaluation {
+    /// One row per state, `healthy` first.
+    pub states: Vec<FileStateSummary>,
+    /// One row per state, condition and reference speed.
+    pub cells: Vec<Cell>,
+    /// AUC of the gear margin ([`FileOutcome::gear_margin`]) of files expected to be gear
+    /// faults against files expected `other` (`None` when either is missing).
+    pub gear_evidence_auc: Option<f64>,
+}
+
+fn same_cell(a: &FileOutcome, b: &FileOutcome) -> bool {
+    a.condition == b.condition && (a.reference_speed_hz - b.reference_speed_hz).abs() < 1e-9
+}
+
+/// Summarises test-file outcomes: per state (healthy first), per cell, and the gear-evidence
+/// AUC. Needs held-out healthy files (state `healthy`).
+pub fn summarise_files(outcomes: &[FileOutcome]) -> Result<FileEvaluation> {
+    let healthy: Vec<&FileOutcome> = outcomes.iter().filter(|o| o.state == "healthy").collect();
+    if healthy.is_empty() {
+        return Err(Error::TooFewRecords {
+            what: "a file-level evaluation (held-out healthy files)",
+            n: 0,
+            min: 1,
+        });
+    }
+    let h_blocks: Vec<f64> = healthy
+        .iter()
+        .flat_map(|o| o.block_sigmas.iter().copied())
+        .collect();
+    let mut names: Vec<&str> = vec!["healthy"];
+    for o in outcomes {
+        if !names.contains(&o.state.as_str()) {
+            names.push(&o.state);
+        }
+    }
+    let mut states = Vec::new();
+    for name in &names {
+        let mine: Vec<&FileOutcome> = outcomes.iter().filter(|o| o.state == *name).collect();
+        let blocks: Vec<f64> = mine
+            .iter()
+            .flat_map(|o| o.block_sigmas.iter().copied())
+            .collect();
+        let auc_v = if *name == "healthy" || blocks.is_empty() {
+            None
+        } else {
+            Some(auc(&h_blocks, &blocks)?)
+        };
+        let with_expect: Vec<&&FileOutcome> = mine.iter().filter(|o| o.expect.is_some()).collect();
+        let n = mine.len().max(1) as f64;
+        states.push(FileStateSummary {
+            state: name.to_string(),
+            n_files: mine.len(),
+            auc: auc_v,
+            auc_below_half: auc_v.is_some_and(|a| a < 0.5),
+            median_sigma: median(&mine.iter().map(|o| o.file_sigma).collect::<Vec<_>>()),
+            alarm_rate: mine.iter().filter(|o| o.localisation.alarm).count() as f64 / n,
+            localisation_accuracy: (!with_expect.is_empty()).then(|| {
+                with_expect
+                    .iter()
+                    .filter(|o| o.expect.as_ref().is_some_and(|e| e.matches(&o.localisation)))
+                    .count() as f64
+                    / with_expect.len() as f64
+            }),
+        });
+    }
+    let mut cells: Vec<Cell> = Vec::new();
+    for o in outcomes {
+        if cells.iter().any(|c| {
+            c.state == o.state
+                && c.condition == o.condition
+                && (c.reference_speed_hz - o.reference_speed_hz).abs() < 1e-9
+        }) {
+            continue;
+        }
+        let mine: Vec<&FileOutcome> = outcomes
+            .iter()
+            .filter(|p| p.state == o.state && same_cell(p, o))
+            .collect();
+        let local: Vec<f64> = healthy
+            .iter()
+            .filter(|h| same_cell(h, o))
+            .flat_map(|h| h.block_sigmas.iter().copied())
+            .collect();
+        let reference = if local.is_empty() { &h_blocks } else { &local };
+        let blocks: Vec<f64> = mine
+            .iter()
+            .flat_map(|p| p.block_sigmas.iter().copied())
+            .collect();
+        cells.push(Cell {
+            state: o.state.clone(),
+            condition: o.condition.clone(),
+            reference_speed_hz: o.reference_speed_hz,
+            files: mine.iter().map(|p| p.file.clone()).collect(),
+            auc: if o.state == "healthy" || blocks.is_empty() {
+                None
+            } else {
+                Some(auc(reference, &blocks)?)
+            },
+            median_sigma: median(&mine.iter().map(|p| p.file_sigma).collect::<Vec<_>>()),
+            alarms: mine.iter().filter(|p| p.localisation.alarm).count(),
+            kinds: mine
+                .iter()
+                .map(|p| p.localisation.kind.name().to_string())
+                .collect(),
+            gears: mine
+                .iter()
+                .map(|p| match (&p.localisation.shaft, p.localisation.teeth) {
+                    (Some(s), Some(z)) => format!("{s}/{z}"),
+                    _ => "-".into(),
+                })
+                .collect(),
+        });
+    }
+    let is_gear = |o: &&FileOutcome| matches!(o.expect, Some(crate::condition::Expect::Gear { .. }));
+    let is_other = |o: &&FileOutcome| matches!(o.expect, Some(crate::condition::Expect::Other));
+    let g: Vec<f64> = outcomes.iter().filter(is_gear).map(FileOutcome::gear_margin).collect();
+    let x: Vec<f64> = outcomes.iter().filter(is_other).map(FileOutcome::gear_margin).collect();
+    let gear_evidence_auc = if g.is_empty() || x.is_empty() {
+        None
+    } else {
+        Some(auc(&x, &g)?)
+    };
+    Ok(FileEvaluation {
+        states,
+        cells,
+        gear_evidence_auc,
+    })
+}

@@ -12,8 +12,14 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::features::{FeatureParams, Features, GearRef};
 
-/// Format version of a fitted model file; bumped on incompatible changes.
-pub const MODEL_FORMAT_VERSION: u64 = 1;
+/// Format version of a fitted model file; bumped on incompatible changes. Version 2 added the
+/// operating condition of each model ([`crate::condition::Condition`]) and the file-level
+/// calibration ([`crate::calibrate::FileCalibration`]); version-1 files are still read (they
+/// have neither, and score as one reference for every file).
+pub const MODEL_FORMAT_VERSION: u64 = 2;
+
+/// Oldest model format version this build reads.
+pub const MODEL_FORMAT_OLDEST: u64 = 1;
 
 /// How the standardised spectral energies of one segment are aggregated into one feature.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -53,6 +59,22 @@ pub enum HiKind {
         /// Aggregation of each segment's standardised spectral energies.
         aggregation: Aggregation,
     },
+    /// The sensitive HI on the segments of the gear's own gearmesh harmonics only (those that
+    /// are no harmonic of another gear on the shaft), see [`OwnOrdersHi`].
+    Own {
+        /// Aggregation of each segment's standardised spectral energies.
+        aggregation: Aggregation,
+        /// Orders that are multiples of one of these are images of other shafts and dropped
+        /// (empty: nothing dropped).
+        #[serde(default)]
+        image_periods: Vec<u32>,
+        /// Keep the image orders instead (the complement within the own segments: where
+        /// another shaft's synchronous content lands).
+        #[serde(default)]
+        images: bool,
+    },
+    /// RMS of the z-scored low shaft orders of the SA, see [`ShaftOrdersHi`].
+    ShaftOrders,
 }
 
 impl HiKind {
@@ -61,6 +83,9 @@ impl HiKind {
         match self {
             Self::Traditional => "traditional",
             Self::Sensitive { .. } => "sensitive",
+            Self::Own { images: false, .. } => "own",
+            Self::Own { images: true, .. } => "images",
+            Self::ShaftOrders => "shaft_orders",
         }
     }
 }
@@ -155,6 +180,14 @@ pub struct Model {
     pub n_train: usize,
     /// Calibration of the HI (σ units).
     pub calibration: Calibration,
+    /// The operating condition (label and speed) of the healthy reference (absent in version-1
+    /// models: one reference for every file).
+    #[serde(default)]
+    pub condition: Option<crate::condition::Condition>,
+    /// Calibration of the per-file HI (median over a file's blocks) from held-out files or
+    /// parts of files (absent in version-1 models).
+    #[serde(default)]
+    pub file_calibration: Option<crate::calibrate::FileCalibration>,
 }
 
 /// Standardisation statistics of the selected features over a training set.
@@ -268,6 +301,47 @@ fn check_same_params(expected: &FeatureParams, f: &Features) -> Result<()> {
         });
     }
     Ok(())
+}
+
+/// The standardisation of `hi` on `records` without a calibration (mean 0, spread 1): the raw
+/// HI of held-out records under it. Needs 2 records.
+pub(crate) fn fit_uncalibrated(hi: &dyn HealthIndicator, records: &[Features]) -> Result<Model> {
+    let first = records.first().ok_or(Error::TooFewRecords {
+        what: "standardisation",
+        n: 0,
+        min: 2,
+    })?;
+    for (i, f) in records.iter().enumerate() {
+        f.check_finite(i)?;
+        check_same_gear(&first.gear, f)?;
+        check_same_params(&first.params, f)?;
+    }
+    let layout = hi.layout(first)?;
+    let rows = records
+        .iter()
+        .map(|f| select(&layout, f))
+        .collect::<Result<Vec<_>>>()?;
+    let (mean, std) = standardiser(&layout, &rows, &|_| false)?;
+    Ok(Model {
+        format_version: MODEL_FORMAT_VERSION,
+        crate_version: crate::VERSION.to_string(),
+        hi: hi.kind(),
+        gear: first.gear.clone(),
+        shaft_teeth: first.shaft_teeth.clone(),
+        params: first.params.clone(),
+        layout,
+        mean,
+        std,
+        n_train: records.len(),
+        calibration: Calibration {
+            method: CalibrationMethod::InSample,
+            mean: 0.0,
+            std: 1.0,
+            n: 0,
+        },
+        condition: None,
+        file_calibration: None,
+    })
 }
 
 /// A health indicator: which features it uses, fitted on healthy records, scored in σ.
@@ -404,6 +478,8 @@ pub trait HealthIndicator: Send + Sync {
                 std: sd,
                 n: his.len(),
             },
+            condition: None,
+            file_calibration: None,
         })
     }
 
@@ -442,9 +518,20 @@ impl Model {
         Ok((self.raw(f)? - self.calibration.mean) / self.calibration.std)
     }
 
+    /// The per-file HI in σ from the raw HIs of a file's blocks: the median, in σ of the block
+    /// calibration, standardised again by the file calibration (a version-1 model has none: the
+    /// block σ of the median).
+    pub fn file_sigma(&self, raws: &[f64]) -> f64 {
+        let block = (crate::eval::median(raws) - self.calibration.mean) / self.calibration.std;
+        match &self.file_calibration {
+            Some(c) => (block - c.mean) / c.std,
+            None => block,
+        }
+    }
+
     /// Checks internal consistency (lengths, finite positive spreads, version).
     pub fn validate(&self) -> Result<()> {
-        if self.format_version != MODEL_FORMAT_VERSION {
+        if !(MODEL_FORMAT_OLDEST..=MODEL_FORMAT_VERSION).contains(&self.format_version) {
             return Err(Error::ModelVersion {
                 found: self.format_version,
                 expected: MODEL_FORMAT_VERSION,
@@ -491,6 +578,19 @@ impl Model {
                 c.mean, c.std
             )));
         }
+        if let Some(fc) = &self.file_calibration {
+            if !(fc.mean.is_finite() && fc.std.is_finite() && fc.std > 0.0) {
+                return Err(bad(format!(
+                    "file calibration mean {} / spread {} invalid",
+                    fc.mean, fc.std
+                )));
+            }
+        }
+        if let Some(c) = &self.condition {
+            if !(c.speed_hz.is_finite() && c.speed_hz > 0.0) {
+                return Err(bad(format!("reference speed {} Hz invalid", c.speed_hz)));
+            }
+        }
         Ok(())
     }
 
@@ -525,7 +625,7 @@ pub(crate) fn parse_versioned(text: &str, origin: Option<&str>) -> Result<serde_
         .get("format_version")
         .and_then(serde_json::Value::as_u64)
     {
-        Some(MODEL_FORMAT_VERSION) => Ok(value),
+        Some(v) if (MODEL_FORMAT_OLDEST..=MODEL_FORMAT_VERSION).contains(&v) => Ok(value),
         Some(found) => Err(Error::ModelVersion {
             found,
             expected: MODEL_FORMAT_VERSION,
@@ -661,6 +761,185 @@ impl HealthIndicator for SensitiveHi {
     }
 }
 
+/// Harmonic index of a segment feature name `segIII.*`.
+fn segment_harmonic(name: &str) -> Option<usize> {
+    let rest = name.strip_prefix("seg")?;
+    let (seg, _) = rest.split_once('.')?;
+    seg.parse().ok()
+}
+
+/// Whether gearmesh harmonic `i` of a gear of `teeth` teeth belongs to it alone: `i·teeth` is no
+/// multiple of the tooth count of another gear on the shaft (a shaft's gears turn together, so
+/// a common multiple is a harmonic of both meshes in the shaft's orders).
+pub fn own_harmonic(i: usize, teeth: u32, shaft_teeth: &[u32]) -> bool {
+    let order = i as u64 * u64::from(teeth);
+    shaft_teeth
+        .iter()
+        .filter(|&&z| z != teeth && z > 0)
+        .all(|&z| order % u64::from(z) != 0)
+}
+
+/// The sensitive HI restricted to the orders only this gear owns: the segments of its own
+/// gearmesh harmonics ([`own_harmonic`]), and in them only the spectral energies at orders
+/// that are no multiple of an *image period* of the shaft ([`image_periods`]: where another
+/// shaft's synchronous content lands in this shaft's SA). One feature per segment: the
+/// aggregate of its kept, standardised energies (with image periods the segment RMS, which
+/// mixes all orders, is left out). On the PHM09 idler (48 and 24 teeth; image period 3 from
+/// the input shaft and the output shaft) it keeps, for the 24-tooth gear, the segments about
+/// the odd multiples of 24 and in them the orders not divisible by 3; the 48-tooth gear has no
+/// segment at all (every multiple of 48 is one of 24), the input pinion none either (every
+/// input order is an idler image): their layout is an error and no model is fitted.
+#[derive(Debug, Clone, Default)]
+pub struct OwnOrdersHi {
+    /// Aggregation of each segment's standardised spectral energies.
+    pub aggregation: Aggregation,
+    /// Image periods of the gear's shaft.
+    pub image_periods: Vec<u32>,
+    /// Keep the image orders instead of the own ones (the `images` HI).
+    pub images: bool,
+}
+
+/// Image periods of a shaft turning at `ratio` (relative to any common reference) among
+/// shafts turning at `others`: for each other shaft whose speed ratio to this one is a
+/// fraction `p/q` (reduced, `q ≤ 64`, within 1e-6), content synchronous with that shaft
+/// survives this shaft's synchronous average only at orders that are multiples of `q`. Sorted,
+/// without duplicates; an incommensurate shaft adds none.
+pub fn image_periods(ratio: f64, others: &[f64]) -> Vec<u32> {
+    let mut out = Vec::new();
+    for &o in others {
+        if !(o.is_finite() && o > 0.0 && ratio.is_finite() && ratio > 0.0) {
+            continue;
+        }
+        let r = ratio / o; // this shaft's orders per other shaft order: k·r must be whole
+        if let Some(q) = (1..=64u32).find(|&q| {
+            let p = r * f64::from(q);
+            (p - p.round()).abs() < 1e-6 * p.max(1.0)
+        }) {
+            out.push(q);
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+fn energy_order(name: &str) -> Option<u64> {
+    let (_, metric) = name.strip_prefix("seg")?.split_once('.')?;
+    metric.strip_prefix('e')?.parse().ok()
+}
+
+impl HealthIndicator for OwnOrdersHi {
+    fn name(&self) -> &'static str {
+        if self.images { "images" } else { "own" }
+    }
+
+    fn kind(&self) -> HiKind {
+        HiKind::Own {
+            aggregation: self.aggregation,
+            image_periods: self.image_periods.clone(),
+            images: self.images,
+        }
+    }
+
+    fn layout(&self, f: &Features) -> Result<Layout> {
+        let full = SensitiveHi {
+            aggregation: self.aggregation,
+        }
+        .layout(f)?;
+        let mut names = Vec::new();
+        let mut groups = Vec::new();
+        let image = |k: u64| self.image_periods.iter().any(|&q| k % u64::from(q.max(1)) == 0);
+        for g in &full.groups {
+            let first = &full.names[g.start];
+            let own = segment_harmonic(first)
+                .is_some_and(|i| own_harmonic(i, f.gear.teeth, &f.shaft_teeth));
+            if !own {
+                continue;
+            }
+            let part = &full.names[g.start..g.start + g.len];
+            if self.image_periods.is_empty() {
+                if self.images {
+                    continue;
+                }
+                groups.push(Group {
+                    start: names.len(),
+                    len: g.len,
+                    aggregation: g.aggregation,
+                });
+                names.extend_from_slice(part);
+                continue;
+            }
+            if g.len == 1 && energy_order(first).is_none() {
+                continue; // the segment RMS mixes every order
+            }
+            let kept: Vec<String> = part
+                .iter()
+                .filter(|n| energy_order(n).is_some_and(|k| image(k) == self.images))
+                .cloned()
+                .collect();
+            if kept.is_empty() {
+                continue;
+            }
+            groups.push(Group {
+                start: names.len(),
+                len: kept.len(),
+                aggregation: Some(self.aggregation),
+            });
+            names.extend(kept);
+        }
+        if groups.is_empty() {
+            return Err(Error::FeatureMismatch {
+                expected: format!(
+                    "a gearmesh harmonic of the {}-tooth gear that no other gear on the shaft \
+                     ({:?}) shares",
+                    f.gear.teeth, f.shaft_teeth
+                ),
+                found: "none".into(),
+            });
+        }
+        Ok(Layout { names, groups })
+    }
+}
+
+/// RMS of the z-scored amplitudes of the SA's low shaft orders (`ord.*` features of
+/// [`crate::localise::shaft_order_features`]): unbalance, a bent shaft or misalignment put their
+/// energy there, where no tooth fault concentrates it.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ShaftOrdersHi;
+
+impl HealthIndicator for ShaftOrdersHi {
+    fn name(&self) -> &'static str {
+        "shaft_orders"
+    }
+
+    fn kind(&self) -> HiKind {
+        HiKind::ShaftOrders
+    }
+
+    fn layout(&self, f: &Features) -> Result<Layout> {
+        let names: Vec<String> = f
+            .names
+            .iter()
+            .filter(|n| n.starts_with("ord."))
+            .cloned()
+            .collect();
+        if names.is_empty() {
+            return Err(Error::FeatureMismatch {
+                expected: "shaft-order features (ord.*)".into(),
+                found: "none".into(),
+            });
+        }
+        let groups = (0..names.len())
+            .map(|start| Group {
+                start,
+                len: 1,
+                aggregation: None,
+            })
+            .collect();
+        Ok(Layout { names, groups })
+    }
+}
+
 /// The HI implementation for a model's kind.
 pub fn indicator_for(kind: &HiKind) -> Box<dyn HealthIndicator> {
     match kind {
@@ -668,5 +947,15 @@ pub fn indicator_for(kind: &HiKind) -> Box<dyn HealthIndicator> {
         HiKind::Sensitive { aggregation } => Box::new(SensitiveHi {
             aggregation: *aggregation,
         }),
+        HiKind::Own {
+            aggregation,
+            image_periods,
+            images,
+        } => Box::new(OwnOrdersHi {
+            aggregation: *aggregation,
+            image_periods: image_periods.clone(),
+            images: *images,
+        }),
+        HiKind::ShaftOrders => Box::new(ShaftOrdersHi),
     }
 }

@@ -7,7 +7,10 @@
 //! [`Features`] of one SA ([`features`]), the [`HealthIndicator`] trait with the traditional HI
 //! and the paper's sensitive segment-energy HI ([`hi`]), fitted [`Model`]s and their
 //! calibration (leave-one-out by default), model sets over several gears and localisation
-//! ([`models`]), and evaluation: splits, detection rates, ROC AUC ([`eval`]). It knows nothing
+//! ([`models`]), and evaluation: splits, detection rates, ROC AUC ([`eval`]). Operating
+//! conditions as data — manifests, speed groups, the reference a file is scored against —
+//! are in [`condition`]; the file-level calibration from held-out files in [`calibrate`]; alarms
+//! and the naming of the damaged gear in [`localise`]. It knows nothing
 //! about the physics model, and nothing about files: its input is a synchronous average
 //! (`&[f64]`, one revolution, `2^k` samples), the gear's teeth and a bandwidth.
 //!
@@ -29,20 +32,29 @@
 //! # Ok(()) }
 //! ```
 
+pub mod calibrate;
 pub mod ci;
+pub mod condition;
+pub mod diagnose;
 pub mod error;
 pub mod eval;
 pub mod features;
 pub mod hi;
+pub mod localise;
 pub mod models;
 
 pub use error::{Error, ParamProblem, Result};
 pub use eval::{EvalConfig, Evaluation, Split, StateSummary, auc, evaluate};
 pub use features::{EnsembleBaseline, FeatureParams, Features, GearRef, Segment, segment_signal};
 pub use hi::{
-    Aggregation, Calibration, CalibrationMethod, HealthIndicator, HiKind, MODEL_FORMAT_VERSION,
-    Model, SensitiveHi, TraditionalHi, indicator_for,
+    Aggregation, Calibration, CalibrationMethod, HealthIndicator, HiKind, MODEL_FORMAT_OLDEST,
+    MODEL_FORMAT_VERSION, Model, OwnOrdersHi, SensitiveHi, ShaftOrdersHi, TraditionalHi,
+    image_periods, indicator_for, own_harmonic,
 };
+pub use calibrate::{FileCalibration, ReferenceData, fit_references};
+pub use diagnose::{FileDiagnosis, FileIndicator, FileRecords, ShaftRecords, diagnose, fit_set};
+pub use condition::{Condition, Expect, ManifestNeeds, ManifestRow, Role, parse_manifest, speed_groups};
+pub use localise::{ALARM_SIGMA, Indicator, Kind, Localisation, localise};
 pub use models::{GearScore, ModelSet};
 
 /// Version of this crate (recorded in run logs and fitted models).

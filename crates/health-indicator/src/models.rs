@@ -66,6 +66,44 @@ impl ModelSet {
         Ok(Self::from_models(models))
     }
 
+    /// The model of gear (`shaft`, `gear`) and HI `hi` for a file of condition `label` whose
+    /// shaft runs at `speed_hz`: same label, nearest reference speed
+    /// ([`crate::condition::choose`]). Returns the model and a warning when the speed lies
+    /// outside the label's trained range.
+    pub fn select(
+        &self,
+        shaft: &str,
+        gear: &str,
+        hi: &str,
+        label: &str,
+        speed_hz: f64,
+    ) -> Result<(&Model, Option<String>)> {
+        let mine: Vec<&Model> = self
+            .models
+            .iter()
+            .filter(|m| m.gear.shaft == shaft && m.gear.gear == gear && m.hi.name() == hi)
+            .collect();
+        if mine.is_empty() {
+            return Err(Error::NoModel(format!("{shaft}/{gear}, {hi} HI")));
+        }
+        let conds: Vec<Option<&crate::condition::Condition>> =
+            mine.iter().map(|m| m.condition.as_ref()).collect();
+        let c = crate::condition::choose(&conds, label, speed_hz)?;
+        Ok((mine[c.index], c.warning))
+    }
+
+    /// The condition labels of the set, sorted (empty for a version-1 set).
+    pub fn labels(&self) -> Vec<String> {
+        let mut v: Vec<String> = self
+            .models
+            .iter()
+            .filter_map(|m| m.condition.as_ref().map(|c| c.label.clone()))
+            .collect();
+        v.sort();
+        v.dedup();
+        v
+    }
+
     /// The distinct gears of the set, in order of first appearance.
     pub fn gears(&self) -> Vec<GearRef> {
         let mut out: Vec<GearRef> = Vec::new();

@@ -8,20 +8,38 @@
 //! is given in σ of the calibration (leave-one-out by default). Per state: n, mean, spread and
 //! median of the HI in σ, detection rates at 3σ and 6σ, ROC AUC against the healthy test set.
 //! Writes `evaluation.csv`, `evaluation.json` and a plot like the paper's fig. 11.
+//!
+//! With `--manifest FILE.csv` (header `path,condition,state` and optionally `split` =
+//! `train`/`test` and `expect` = `healthy`/`other`/`gear`/`SHAFT/TEETH`) the evaluation is
+//! file-level and condition-aware: one model set is fitted on the healthy training files (one
+//! reference per condition label and speed group, as `fit --manifest`), every test file is
+//! scored and localised as `score --manifest` does, and per state the table gives the AUC of
+//! the evaluated gear's HI against the held-out healthy blocks (flagged when below 0.5), the
+//! median file σ, the alarm rate (on held-out healthy files: the false-alarm rate) and the
+//! localisation accuracy against `expect`; per state, condition and speed a cell table; and
+//! the gear-evidence AUC of the files expected to be gear faults against those expected
+//! `other`. Writes `evaluation.json` and `files.csv`.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, anyhow, bail};
 use health_indicator::eval::{
-    SplitIndices, evaluate_split, group_folds, split_groups, split_records, summarise,
+    FileOutcome, SplitIndices, evaluate_split, group_folds, split_groups, split_records,
+    summarise, summarise_files,
 };
 use health_indicator::{
-    FeatureParams, Features, HealthIndicator, SensitiveHi, StateSummary, TraditionalHi,
+    Expect, FeatureParams, Features, HealthIndicator, ManifestNeeds, Role, SensitiveHi,
+    StateSummary, TraditionalHi,
 };
 use serde_json::json;
 
 use crate::cmd::Ctx;
-use crate::cmd::fit::{Calibration, ShaftBlocks, block_features, gear_ref, load_rig, shaft_blocks};
+use crate::cmd::fit::{
+    Calibration, Input, ShaftBlocks, analyse_file, block_features, channel_of, file_name,
+    fit_analysed, gear_ref, load_rig, manifest_inputs, shaft_blocks,
+};
+use crate::cmd::score::{localisation_json, report, score_file};
 use crate::output::{Report, write_atomic, write_json};
 use crate::plot::{Panel, Series, draw};
 
@@ -52,11 +70,18 @@ pub struct Args {
     #[arg(long)]
     pub gear: Vec<u32>,
     /// Healthy measurements.
-    #[arg(long, num_args = 1.., required = true)]
+    #[arg(long, num_args = 1.., required_unless_present = "manifest")]
     pub healthy: Vec<PathBuf>,
     /// A labelled state: `NAME=FILE[,FILE…]` (repeatable).
-    #[arg(long = "state", required = true)]
+    #[arg(long = "state", required_unless_present = "manifest")]
     pub states: Vec<String>,
+    /// CSV manifest `path,condition,state[,split][,expect]` (paths relative to it): the
+    /// file-level, condition-aware evaluation.
+    #[arg(long, conflicts_with_all = ["healthy", "states"])]
+    pub manifest: Option<PathBuf>,
+    /// HI evaluated per state in the manifest evaluation (`sensitive`, `own`, `traditional`).
+    #[arg(long, default_value = "sensitive")]
+    pub hi: String,
     /// Split of the healthy blocks.
     #[arg(long, value_enum, default_value = "files")]
     pub split: SplitArg,
@@ -137,6 +162,9 @@ fn run_hi(
 
 /// Runs the subcommand.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
+    if let Some(m) = args.manifest.clone() {
+        return run_manifest(&args, &m, ctx);
+    }
     let rig = load_rig(&args.rig)?;
     let shaft = args
         .shaft
@@ -372,6 +400,216 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             "csv": csv_path.display().to_string(),
             "json": json_path.display().to_string(),
             "plot": plot_path.display().to_string(),
+            "summary": summary,
+        }),
+        text,
+    ))
+}
+
+/// The file-level, condition-aware evaluation from a manifest.
+fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Report> {
+    let rig = load_rig(&args.rig)?;
+    let shafts: Vec<String> = rig.shafts.keys().cloned().collect();
+    let shaft = args
+        .shaft
+        .clone()
+        .unwrap_or_else(|| rig.default_shaft_name().to_string());
+    let teeth_on_shaft = rig
+        .shafts
+        .get(&shaft)
+        .map(|s| s.gear_teeth.clone())
+        .ok_or_else(|| anyhow!("rig {} has no shaft {shaft:?}", rig.name))?;
+    let gear = match args.gear.as_slice() {
+        [] => teeth_on_shaft.first().copied().unwrap_or(0),
+        [z] if teeth_on_shaft.contains(z) => *z,
+        [z] => bail!("shaft {shaft} carries gears {teeth_on_shaft:?}, not {z} teeth"),
+        _ => bail!("the manifest evaluation takes one --gear"),
+    };
+    if args.revs_per_block == 0 {
+        bail!("--revs-per-block must be at least 1");
+    }
+    let channel = channel_of(&rig, args.channel.as_deref())?;
+    let inputs = manifest_inputs(manifest, ManifestNeeds { state: true })?;
+    let state_of = |i: &Input| i.state.clone().unwrap_or_default();
+    // Training files: `split = train`, else a seeded draw of the healthy files.
+    let has_roles = inputs.iter().any(|i| i.role.is_some());
+    let train_idx: Vec<usize> = if has_roles {
+        (0..inputs.len())
+            .filter(|&k| inputs[k].role == Some(Role::Train))
+            .collect()
+    } else {
+        let healthy: Vec<usize> = (0..inputs.len())
+            .filter(|&k| state_of(&inputs[k]) == "healthy")
+            .collect();
+        let names: Vec<String> = healthy.iter().map(|k| file_name(&inputs[*k].path)).collect();
+        let split = split_groups(&names, args.test_fraction, args.seed)?;
+        split.train.iter().map(|&j| healthy[j]).collect()
+    };
+    if train_idx.is_empty() {
+        bail!("manifest {}: no training files", manifest.display());
+    }
+    let say = |m: String| {
+        if !ctx.json {
+            eprintln!("{m}");
+        }
+    };
+    // Analyse every file once; training files first so they fix the samples per revolution.
+    let mut spr = BTreeMap::new();
+    let mut analysed: Vec<Option<Vec<(String, ShaftBlocks)>>> = vec![None; inputs.len()];
+    let order: Vec<usize> = train_idx
+        .iter()
+        .copied()
+        .chain((0..inputs.len()).filter(|k| !train_idx.contains(k)))
+        .collect();
+    for &k in &order {
+        say(format!("evaluate: {} ({})", inputs[k].path.display(), inputs[k].label));
+        analysed[k] = Some(analyse_file(
+            &inputs[k].path,
+            &rig,
+            &shafts,
+            &channel,
+            args.revs_per_block,
+            &mut spr,
+        )?);
+    }
+    let train_inputs: Vec<Input> = train_idx.iter().map(|&k| inputs[k].clone()).collect();
+    let train_analysed: Vec<Vec<(String, ShaftBlocks)>> = train_idx
+        .iter()
+        .filter_map(|&k| analysed[k].clone())
+        .collect();
+    let (set, prov) = fit_analysed(
+        &rig,
+        &args.rig,
+        &channel,
+        args.revs_per_block,
+        &train_inputs,
+        &train_analysed,
+        args.bandwidth_orders,
+        args.calibration.into(),
+    )?;
+    let mut scored = Vec::new();
+    let mut outcomes = Vec::new();
+    for k in (0..inputs.len()).filter(|k| !train_idx.contains(k)) {
+        let input = &inputs[k];
+        let sc = score_file(&set, &prov, &rig, input, analysed[k].as_deref())?;
+        let ind = sc
+            .diagnosis
+            .indicators
+            .iter()
+            .find(|i| {
+                i.indicator.shaft == shaft
+                    && i.indicator.teeth == Some(gear)
+                    && i.indicator.hi == args.hi
+            })
+            .ok_or_else(|| anyhow!("no {} HI for {shaft}/{gear}", args.hi))?;
+        outcomes.push(FileOutcome {
+            file: input.path.display().to_string(),
+            state: state_of(input),
+            condition: input.label.clone(),
+            reference_speed_hz: ind.reference_speed_hz.unwrap_or(0.0),
+            block_sigmas: ind.block_sigmas.clone(),
+            file_sigma: ind.indicator.sigma,
+            localisation: sc.diagnosis.localisation.clone(),
+            expect: input.expect.clone().or_else(|| {
+                (state_of(input) == "healthy").then_some(Expect::Healthy)
+            }),
+        });
+        scored.push(sc);
+    }
+    let ev = summarise_files(&outcomes)?;
+    let (score_json, _) = report(&scored, &prov, false);
+    let held_out: Vec<String> = outcomes
+        .iter()
+        .filter(|o| o.state == "healthy")
+        .map(|o| o.file.clone())
+        .collect();
+    let mut csv = String::from(
+        "file,state,condition,reference_speed_hz,file_sigma,alarm,kind,shaft,teeth,largest_sigma,gear_sigma,other_sigma,expect,expect_ok\n",
+    );
+    let mut files_json = Vec::new();
+    for o in &outcomes {
+        let l = &o.localisation;
+        let ok = o.expect.as_ref().map(|e| e.matches(l));
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            o.file,
+            o.state,
+            o.condition,
+            o.reference_speed_hz,
+            o.file_sigma,
+            l.alarm,
+            l.kind.name(),
+            l.shaft.clone().unwrap_or_default(),
+            l.teeth.map(|z| z.to_string()).unwrap_or_default(),
+            l.sigma,
+            l.gear_sigma.map(|g| g.to_string()).unwrap_or_default(),
+            l.other_sigma,
+            o.expect.as_ref().map(Expect::text).unwrap_or_default(),
+            ok.map(|b| b.to_string()).unwrap_or_default()
+        ));
+        let mut j = localisation_json(l, &o.condition);
+        j["file"] = json!(o.file);
+        j["state"] = json!(o.state);
+        j["reference_speed_hz"] = json!(o.reference_speed_hz);
+        j["file_sigma"] = json!(o.file_sigma);
+        j["expect"] = json!(o.expect.as_ref().map(Expect::text));
+        j["expect_ok"] = json!(ok);
+        files_json.push(j);
+    }
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let csv_path = args.out.join("files.csv");
+    let json_path = args.out.join("evaluation.json");
+    write_atomic(&csv_path, csv.as_bytes())?;
+    let summary = json!({
+        "rig": rig.name, "shaft": shaft, "teeth": gear, "hi": args.hi, "channel": channel,
+        "manifest": manifest.display().to_string(), "revs_per_block": args.revs_per_block,
+        "alarm_sigma": health_indicator::ALARM_SIGMA,
+        "training_files": train_inputs.iter().map(|i| i.path.display().to_string()).collect::<Vec<_>>(),
+        "held_out_healthy_files": held_out,
+        "states": ev.states, "cells": ev.cells, "gear_evidence_auc": ev.gear_evidence_auc,
+        "files": files_json, "indicators": score_json["indicators"],
+        "warnings": score_json["warnings"],
+    });
+    write_json(&json_path, &summary)?;
+    let mut text = format!(
+        "{} {shaft}/{gear} {} HI, channel {channel}; trained on {} files; held-out healthy: {}\n\
+         state            files    AUC  median σ  alarms  localisation\n",
+        rig.name,
+        args.hi,
+        train_inputs.len(),
+        summary["held_out_healthy_files"]
+            .as_array()
+            .map(|a| a.iter().filter_map(|v| v.as_str()).map(|p| file_name(Path::new(p))).collect::<Vec<_>>().join(", "))
+            .unwrap_or_default()
+    );
+    for s in &ev.states {
+        text.push_str(&format!(
+            "{:16} {:5} {:>6} {:9.2} {:7.2} {:>13}{}\n",
+            s.state,
+            s.n_files,
+            s.auc.map_or("-".into(), |a| format!("{a:.3}")),
+            s.median_sigma,
+            s.alarm_rate,
+            s.localisation_accuracy.map_or("-".into(), |a| format!("{a:.2}")),
+            if s.auc_below_half {
+                "  AUC < 0.5: this HI ranks the state BELOW healthy"
+            } else {
+                ""
+            }
+        ));
+    }
+    if let Some(a) = ev.gear_evidence_auc {
+        text.push_str(&format!("gear evidence AUC (expect gear vs expect other): {a:.3}\n"));
+    }
+    for w in score_json["warnings"].as_array().into_iter().flatten() {
+        say(format!("evaluate: warning: {}", w.as_str().unwrap_or_default()));
+    }
+    text.push_str(&format!("wrote {}, {}\n", csv_path.display(), json_path.display()));
+    Ok(Report::new(
+        json!({
+            "csv": csv_path.display().to_string(),
+            "json": json_path.display().to_string(),
             "summary": summary,
         }),
         text,

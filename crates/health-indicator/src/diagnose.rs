@@ -1,0 +1,321 @@
+//! From the feature records of whole files to a fitted [`ModelSet`] with one healthy reference
+//! per condition label and speed group, and from a new file's records to its per-file
+//! indicators and [`Localisation`].
+//!
+//! The caller (the `gearlab` binary) reads and order-tracks the files; this module sees only
+//! feature records, grouped by file and shaft, with each file's label and shaft speeds.
+
+use crate::calibrate::{ReferenceData, fit_references};
+use crate::condition::{Condition, speed_groups};
+use crate::error::{Error, Result};
+use crate::features::Features;
+use crate::hi::{CalibrationMethod, HealthIndicator, OwnOrdersHi, SensitiveHi, ShaftOrdersHi, TraditionalHi};
+use crate::localise::{Indicator, Localisation, localise};
+use crate::models::ModelSet;
+
+/// The records of one file on one shaft.
+#[derive(Debug, Clone)]
+pub struct ShaftRecords {
+    /// Shaft name.
+    pub shaft: String,
+    /// Mean shaft speed over the file, rev/s.
+    pub speed_hz: f64,
+    /// Per gear on the shaft: its teeth and one feature record per block.
+    pub gears: Vec<(u32, Vec<Features>)>,
+    /// One shaft-order record per block ([`crate::localise::shaft_order_features`]).
+    pub orders: Vec<Features>,
+    /// Image periods of the shaft ([`crate::hi::image_periods`]) for the own-orders HI.
+    pub image_periods: Vec<u32>,
+}
+
+/// The records of one file.
+#[derive(Debug, Clone)]
+pub struct FileRecords {
+    /// File name (unique within a fit).
+    pub file: String,
+    /// Condition label.
+    pub label: String,
+    /// One entry per analysed shaft.
+    pub shafts: Vec<ShaftRecords>,
+}
+
+/// The HIs fitted per gear: traditional, sensitive, own orders and their images (when the
+/// gear has any).
+fn gear_his(image_periods: &[u32]) -> Vec<Box<dyn HealthIndicator>> {
+    let own = |images| OwnOrdersHi {
+        aggregation: crate::hi::Aggregation::Rms,
+        image_periods: image_periods.to_vec(),
+        images,
+    };
+    vec![
+        Box::new(TraditionalHi),
+        Box::new(SensitiveHi::default()),
+        Box::new(own(false)),
+        Box::new(own(true)),
+    ]
+}
+
+/// One reference's training records for one gear (or the shaft orders).
+struct RefRecords {
+    condition: Condition,
+    records: Vec<Features>,
+    files: Vec<String>,
+}
+
+/// Fits the set: files grouped by label, each label's files by speed ([`speed_groups`] on
+/// each shaft's speed); per group and gear the traditional, sensitive and own-orders HIs, per
+/// group and shaft the shaft-order HI, block calibration `block`; the file calibration pooled
+/// over the groups ([`fit_references`]). A gear without own orders gets no own-orders model.
+pub fn fit_set(files: &[FileRecords], block: CalibrationMethod) -> Result<ModelSet> {
+    let first = files.first().ok_or(Error::TooFewRecords {
+        what: "fitting (files)",
+        n: 0,
+        min: 1,
+    })?;
+    let mut labels: Vec<&str> = files.iter().map(|f| f.label.as_str()).collect();
+    labels.sort_unstable();
+    labels.dedup();
+    let mut models = Vec::new();
+    for (si, sr0) in first.shafts.iter().enumerate() {
+        // Per label, per speed group: the files.
+        let mut groups: Vec<Vec<&FileRecords>> = Vec::new();
+        for label in &labels {
+            let mine: Vec<&FileRecords> = files.iter().filter(|f| f.label == *label).collect();
+            let speeds = mine
+                .iter()
+                .map(|f| shaft_of(f, si, &sr0.shaft).map(|s| s.speed_hz))
+                .collect::<Result<Vec<f64>>>()?;
+            let g = speed_groups(&speeds);
+            let ng = g.iter().copied().max().map_or(0, |m| m + 1);
+            for k in 0..ng {
+                groups.push(
+                    mine.iter()
+                        .zip(&g)
+                        .filter(|(_, gk)| **gk == k)
+                        .map(|(f, _)| *f)
+                        .collect(),
+                );
+            }
+        }
+        let condition_of = |grp: &[&FileRecords]| -> Result<Condition> {
+            let v = grp
+                .iter()
+                .map(|f| shaft_of(f, si, &sr0.shaft).map(|s| s.speed_hz))
+                .collect::<Result<Vec<f64>>>()?;
+            Ok(Condition {
+                label: grp.first().map(|f| f.label.clone()).unwrap_or_default(),
+                speed_hz: v.iter().sum::<f64>() / v.len().max(1) as f64,
+                speed_range_hz: [
+                    v.iter().copied().fold(f64::INFINITY, f64::min),
+                    v.iter().copied().fold(0.0, f64::max),
+                ],
+                n_files: grp.len(),
+            })
+        };
+        // Gears of the shaft.
+        for (gi, (teeth, _)) in sr0.gears.iter().enumerate() {
+            let mut refs = Vec::new();
+            for grp in &groups {
+                let mut rr = RefRecords {
+                    condition: condition_of(grp)?,
+                    records: Vec::new(),
+                    files: Vec::new(),
+                };
+                for f in grp {
+                    let s = shaft_of(f, si, &sr0.shaft)?;
+                    let (z, recs) = s.gears.get(gi).ok_or_else(|| {
+                        Error::NoModel(format!("{}: gear {teeth} on {}", f.file, sr0.shaft))
+                    })?;
+                    if z != teeth {
+                        return Err(Error::NoModel(format!(
+                            "{}: gear {teeth} on {} (found {z})",
+                            f.file, sr0.shaft
+                        )));
+                    }
+                    rr.records.extend(recs.iter().cloned());
+                    rr.files
+                        .extend(std::iter::repeat_n(f.file.clone(), recs.len()));
+                }
+                refs.push(rr);
+            }
+            for hi in gear_his(&sr0.image_periods) {
+                if hi.name() == "own" || hi.name() == "images" {
+                    if let Some(r) = refs.first().and_then(|r| r.records.first()) {
+                        if hi.layout(r).is_err() {
+                            continue;
+                        }
+                    }
+                }
+                models.extend(fit_refs(hi.as_ref(), &refs, block)?);
+            }
+        }
+        // Shaft orders.
+        let mut refs = Vec::new();
+        for grp in &groups {
+            let mut rr = RefRecords {
+                condition: condition_of(grp)?,
+                records: Vec::new(),
+                files: Vec::new(),
+            };
+            for f in grp {
+                let s = shaft_of(f, si, &sr0.shaft)?;
+                rr.records.extend(s.orders.iter().cloned());
+                rr.files
+                    .extend(std::iter::repeat_n(f.file.clone(), s.orders.len()));
+            }
+            refs.push(rr);
+        }
+        models.extend(fit_refs(&ShaftOrdersHi, &refs, block)?);
+    }
+    Ok(ModelSet::from_models(models))
+}
+
+fn fit_refs(
+    hi: &dyn HealthIndicator,
+    refs: &[RefRecords],
+    block: CalibrationMethod,
+) -> Result<Vec<crate::hi::Model>> {
+    let data: Vec<ReferenceData<'_>> = refs
+        .iter()
+        .map(|r| ReferenceData {
+            condition: &r.condition,
+            records: &r.records,
+            files: &r.files,
+        })
+        .collect();
+    fit_references(hi, &data, block)
+}
+
+fn shaft_of<'a>(f: &'a FileRecords, index: usize, name: &str) -> Result<&'a ShaftRecords> {
+    f.shafts
+        .get(index)
+        .filter(|s| s.shaft == name)
+        .or_else(|| f.shafts.iter().find(|s| s.shaft == name))
+        .ok_or_else(|| Error::NoModel(format!("{}: shaft {name} not analysed", f.file)))
+}
+
+/// Per-file indicator with where its σ came from.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FileIndicator {
+    /// The indicator.
+    #[serde(flatten)]
+    pub indicator: Indicator,
+    /// Block σ of every block of the file under the same reference.
+    pub block_sigmas: Vec<f64>,
+    /// File calibration method (`leave_one_file_out`, `leave_one_part_out`, `mixed`, or
+    /// `block` for a version-1 model).
+    pub calibration: String,
+    /// Training files behind the σ (every reference pooled by the file calibration).
+    pub n_training_files: usize,
+    /// Block calibration method of the reference (for the block σ).
+    pub block_calibration: String,
+    /// Reference speed the file was scored against, rev/s (`None`: version-1 model).
+    pub reference_speed_hz: Option<f64>,
+}
+
+/// The diagnosis of one file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FileDiagnosis {
+    /// Every per-file indicator.
+    pub indicators: Vec<FileIndicator>,
+    /// Alarm and localisation.
+    pub localisation: Localisation,
+    /// Speed warnings.
+    pub warnings: Vec<String>,
+}
+
+/// Scores one file against its label's nearest-speed references and localises it. HIs that
+/// the set lacks for a gear (a version-1 set has no own-orders or shaft-order models) are
+/// skipped.
+pub fn diagnose(set: &ModelSet, f: &FileRecords) -> Result<FileDiagnosis> {
+    let mut indicators = Vec::new();
+    let mut warnings: Vec<String> = Vec::new();
+    let mut shafts = Vec::new();
+    let mut push = |shaft: &str,
+                    teeth: Option<u32>,
+                    gear: &str,
+                    hi: &str,
+                    speed: f64,
+                    recs: &[Features],
+                    warnings: &mut Vec<String>|
+     -> Result<()> {
+        let (m, w) = match set.select(shaft, gear, hi, &f.label, speed) {
+            Ok(x) => x,
+            Err(Error::NoModel(_)) => return Ok(()),
+            Err(e) => return Err(e),
+        };
+        if let Some(w) = w {
+            let w = format!("{}: shaft {shaft} {w}", f.file);
+            if !warnings.contains(&w) {
+                warnings.push(w);
+            }
+        }
+        let raws = recs.iter().map(|r| m.raw(r)).collect::<Result<Vec<f64>>>()?;
+        if raws.is_empty() {
+            return Ok(());
+        }
+        let block_sigmas = raws
+            .iter()
+            .map(|r| (r - m.calibration.mean) / m.calibration.std)
+            .collect();
+        indicators.push(FileIndicator {
+            indicator: Indicator {
+                shaft: shaft.to_string(),
+                teeth,
+                hi: hi.to_string(),
+                sigma: m.file_sigma(&raws),
+            },
+            block_sigmas,
+            calibration: m
+                .file_calibration
+                .as_ref()
+                .map_or("block", |c| c.method())
+                .to_string(),
+            n_training_files: m
+                .file_calibration
+                .as_ref()
+                .map_or(0, |c| c.n_training_files),
+            reference_speed_hz: m.condition.as_ref().map(|c| c.speed_hz),
+            block_calibration: m.calibration.method.name().to_string(),
+        });
+        Ok(())
+    };
+    for s in &f.shafts {
+        shafts.push((s.shaft.clone(), s.gears.iter().map(|g| g.0).collect()));
+        for (z, recs) in &s.gears {
+            let Some(r0) = recs.first() else { continue };
+            for hi in ["traditional", "sensitive", "own", "images"] {
+                push(
+                    &s.shaft,
+                    Some(*z),
+                    &r0.gear.gear,
+                    hi,
+                    s.speed_hz,
+                    recs,
+                    &mut warnings,
+                )?;
+            }
+        }
+        if !s.orders.is_empty() {
+            push(
+                &s.shaft,
+                None,
+                crate::localise::SHAFT_ORDERS_GEAR,
+                "shaft_orders",
+                s.speed_hz,
+                &s.orders,
+                &mut warnings,
+            )?;
+        }
+    }
+    if indicators.is_empty() {
+        return Err(Error::NoModel(format!("{}: nothing to score", f.file)));
+    }
+    let ind: Vec<Indicator> = indicators.iter().map(|i| i.indicator.clone()).collect();
+    let localisation = localise(&f.file, &ind, &shafts);
+    Ok(FileDiagnosis {
+        indicators,
+        localisation,
+        warnings,
+    })
+}
