@@ -218,3 +218,144 @@ fn evaluate_writes_table_and_plot() {
     assert!(!ok);
     assert!(v["error"].as_str().unwrap().contains("group"), "{v}");
 }
+
+fn write(dir: &Path, name: &str, body: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, body).unwrap();
+    p
+}
+
+/// Operating conditions on the clips: one model from a manifest mixing 30 and 50 Hz (two
+/// speed groups of label `High`), scored per manifest. Independent reference: the clips'
+/// README states (helical1 healthy, helical2 a chipped 24T idler gear) and the speeds the
+/// tachometer gives (29.9 and 49.9 Hz input, two groups 65 % apart).
+#[test]
+fn manifest_fit_and_score_keep_conditions_apart_and_localise_the_chipped_clip() {
+    let dir = tmp("manifest");
+    let clips = root().join("fixtures/phm09");
+    let train = write(
+        &clips_dir_manifest(&dir),
+        "train.csv",
+        &format!(
+            "path,condition\n{0}/helical1_30hz_High_1_clip.zip,High\n{0}/helical1_50hz_High_1_clip.zip,High\n",
+            clips.display()
+        ),
+    );
+    let model = dir.join("model.json");
+    let rig = root().join("configs/phm09-helical.toml");
+    let (ok, v) = gearlab(&[
+        "fit",
+        "--rig",
+        rig.to_str().unwrap(),
+        "--manifest",
+        train.to_str().unwrap(),
+        "--revs-per-block",
+        "2",
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert!(ok, "{v}");
+    assert_eq!(v["labels"], serde_json::json!(["High"]));
+    // Two speed groups: every (gear, HI) twice.
+    let models = v["models"].as_array().unwrap();
+    assert_eq!(models.len(), 26, "{}", models.len());
+    for m in models {
+        assert_eq!(m["condition"]["n_files"], 1);
+        assert_eq!(m["file_calibration_method"], "leave_one_part_out");
+        assert_eq!(m["n_training_files"], 2);
+    }
+    let test = write(
+        &dir,
+        "test.csv",
+        &format!(
+            "path,condition\n{0}/helical2_30hz_High_1_clip.zip,High\n{0}/helical2_50hz_High_1_clip.zip,High\n{0}/helical1_30hz_High_1_clip.zip,High\n",
+            clips.display()
+        ),
+    );
+    let (ok, v) = gearlab(&[
+        "score",
+        "--model",
+        model.to_str().unwrap(),
+        "--manifest",
+        test.to_str().unwrap(),
+    ]);
+    assert!(ok, "{v}");
+    let loc = v["localisation"].as_array().unwrap();
+    assert_eq!(loc.len(), 3);
+    for l in loc {
+        for key in ["file", "alarm", "kind", "shaft", "teeth", "sigma"] {
+            assert!(l.get(key).is_some(), "missing {key} in {l}");
+        }
+        assert!(["healthy", "gear", "other"].contains(&l["kind"].as_str().unwrap()));
+    }
+    // Each file against its own speed group: no warning.
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 0, "{}", v["warnings"]);
+    // The regression guard of the PHM09 study on the clips: the chipped clips alarm and are
+    // localised on the idler's 24-tooth gear; the training clip itself does not alarm.
+    let by = |name: &str| {
+        loc.iter()
+            .find(|l| l["file"].as_str().unwrap().contains(name))
+            .unwrap()
+    };
+    for chipped in ["helical2_30hz", "helical2_50hz"] {
+        let l = by(chipped);
+        assert_eq!(l["alarm"], true, "{l}");
+        assert_eq!(l["kind"], "gear", "{l}");
+        assert_eq!((l["shaft"].as_str(), l["teeth"].as_u64()), (Some("idler"), Some(24)), "{l}");
+    }
+    assert_eq!(by("helical1_30hz")["alarm"], false);
+    // Every σ states the training files behind it.
+    for i in v["indicators"].as_array().unwrap() {
+        for hi in ["traditional", "sensitive", "own", "images", "shaft_orders"] {
+            if let Some(x) = i.get(hi) {
+                assert_eq!(x["n_training_files"], 2, "{i}");
+            }
+        }
+    }
+    // An unknown label is an error naming the known ones.
+    let bad = write(
+        &dir,
+        "bad.csv",
+        &format!("path,condition\n{}/helical2_30hz_High_1_clip.zip,Medium\n", clips.display()),
+    );
+    let (ok, v) = gearlab(&["score", "--model", model.to_str().unwrap(), "--manifest", bad.to_str().unwrap()]);
+    assert!(!ok);
+    let e = v["error"].as_str().unwrap();
+    assert!(e.contains("Medium") && e.contains("High"), "{e}");
+}
+
+fn clips_dir_manifest(dir: &Path) -> PathBuf {
+    dir.to_path_buf()
+}
+
+/// Manifest errors name the row and the column; a file listed twice is refused.
+#[test]
+fn manifest_errors_name_row_and_column() {
+    let dir = tmp("manifest-bad");
+    let rig = root().join("configs/phm09-helical.toml");
+    let clip1 = clip("helical1_30hz_High_1");
+    let fit_with = |body: &str| {
+        let m = write(&dir, "m.csv", body);
+        gearlab(&[
+            "fit",
+            "--rig",
+            rig.to_str().unwrap(),
+            "--manifest",
+            m.to_str().unwrap(),
+            "--out",
+            dir.join("x.json").to_str().unwrap(),
+        ])
+    };
+    let (ok, v) = fit_with(&format!("path,condition\n{0},High\n{0},Low\n", clip1.display()));
+    assert!(!ok);
+    let e = v["error"].as_str().unwrap();
+    assert!(e.contains("row 3") && e.contains("`path`"), "{e}");
+    let (ok, v) = fit_with(&format!("path,condition\n{},\n", clip1.display()));
+    assert!(!ok);
+    let e = v["error"].as_str().unwrap();
+    assert!(e.contains("row 2") && e.contains("`condition`"), "{e}");
+    let (ok, v) = fit_with("file,condition\nx.zip,High\n");
+    assert!(!ok);
+    let e = v["error"].as_str().unwrap();
+    assert!(e.contains("row 1") && e.contains("`file`"), "{e}");
+}

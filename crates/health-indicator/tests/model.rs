@@ -200,3 +200,28 @@ fn invalid_parameters_report_every_problem() {
         other => panic!("expected InvalidParams, got {other:?}"),
     }
 }
+
+/// A version-1 model file (no condition, no file calibration) is still read and scores with its
+/// block calibration; an unknown version names the versions this build reads.
+#[test]
+fn version_one_models_are_read_and_unknown_versions_named() {
+    let train = healthy_set(21, 8);
+    let m = SensitiveHi::default().fit(&train).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&m.to_json().unwrap()).unwrap();
+    let obj = v.as_object_mut().unwrap();
+    obj.remove("condition");
+    obj.remove("file_calibration");
+    obj.insert("format_version".into(), 1.into());
+    let old = Model::from_json(&v.to_string(), Some("old.json")).unwrap();
+    assert_eq!(old.format_version, 1);
+    assert!(old.condition.is_none() && old.file_calibration.is_none());
+    let rec = &healthy_set(22, 1)[0];
+    assert_eq!(old.sigma(rec).unwrap(), m.sigma(rec).unwrap());
+    // File σ of a version-1 model: the block σ of the median raw HI.
+    let raw = old.raw(rec).unwrap();
+    let block = (raw - old.calibration.mean) / old.calibration.std;
+    assert!((old.file_sigma(&[raw]) - block).abs() < 1e-12);
+    v["format_version"] = 3.into();
+    let e = Model::from_json(&v.to_string(), None).unwrap_err().to_string();
+    assert!(e.contains("version 3") && e.contains("1..=2") && e.contains("refit"), "{e}");
+}
