@@ -138,8 +138,17 @@ pub fn fit_set(files: &[FileRecords], block: CalibrationMethod) -> Result<ModelS
                 }
                 refs.push(rr);
             }
-            for hi in gear_his(&sr0.image_periods) {
-                if hi.name() == "own" || hi.name() == "images" {
+            let his = gear_his(&sr0.image_periods);
+            // The own-orders HI and its images only for a gear that owns some orders.
+            let owns = refs
+                .first()
+                .and_then(|r| r.records.first())
+                .is_some_and(|r| his[2].layout(r).is_ok());
+            for hi in his {
+                if (hi.name() == "own" || hi.name() == "images") && !owns {
+                    continue;
+                }
+                if hi.name() == "images" {
                     if let Some(r) = refs.first().and_then(|r| r.records.first()) {
                         if hi.layout(r).is_err() {
                             continue;

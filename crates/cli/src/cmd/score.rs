@@ -186,6 +186,7 @@ pub fn report(
                         })
                 };
                 let (trad, sens, own) = (find("traditional"), find("sensitive"), find("own"));
+                let images = find("images");
                 let gear = recs.first().map(|r| r.gear.gear.clone()).unwrap_or_default();
                 let baseline = prov.baselines.get(&format!("{}/{gear}", sr.shaft));
                 for (b, f) in recs.iter().enumerate() {
@@ -219,7 +220,7 @@ pub fn report(
                     ));
                 }
                 let mut entry = json!({"file": file, "shaft": sr.shaft, "gear": gear, "teeth": z});
-                for i in [trad, sens, own].into_iter().flatten() {
+                for i in [trad, sens, own, images].into_iter().flatten() {
                     entry[i.indicator.hi.as_str()] = json!({
                         "sigma": i.indicator.sigma, "calibration": i.calibration,
                         "n_training_files": i.n_training_files,
