@@ -66,7 +66,11 @@ fn manifest(data: &Path, train: u32) -> String {
         for s in SPEEDS {
             for l in LOADS {
                 for r in [1, 2] {
-                    let split = if c == 1 && r == train { "train" } else { "test" };
+                    let split = if c == 1 && r == train {
+                        "train"
+                    } else {
+                        "test"
+                    };
                     m.push_str(&format!(
                         "{},{l},{state},{split},{expect}\n",
                         data.join(file_name(c, s, l, r)).display()
@@ -132,7 +136,10 @@ fn cell_aucs(ev: &Value) -> BTreeMap<(u32, u32, String), f64> {
         let Some(auc) = c["auc"].as_f64() else {
             continue;
         };
-        let Some(first) = c["files"].as_array().and_then(|a| a.first()).and_then(Value::as_str)
+        let Some(first) = c["files"]
+            .as_array()
+            .and_then(|a| a.first())
+            .and_then(Value::as_str)
         else {
             continue;
         };
@@ -303,7 +310,10 @@ fn table(evs: &BTreeMap<(u32, &str), Value>) -> String {
     md.push_str(&format!(
         "| no-gear-fault files (4, 6): alarm and kind = other | ≥ 80 % | {} |\n",
         frac(
-            other.iter().filter(|o| o.alarm && o.kind == "other").count(),
+            other
+                .iter()
+                .filter(|o| o.alarm && o.kind == "other")
+                .count(),
             other.len()
         )
     ));
@@ -327,7 +337,10 @@ mod tests {
         let m = manifest(Path::new("/d"), 1);
         // 6 cases × 2 speeds × 2 loads × 2 runs, plus the header.
         assert_eq!(m.lines().count(), 49);
-        assert_eq!(m.lines().filter(|l| l.ends_with(",train,healthy")).count(), 4);
+        assert_eq!(
+            m.lines().filter(|l| l.ends_with(",train,healthy")).count(),
+            4
+        );
         assert!(m.contains("/d/helical1_30hz_High_1.zip,High,healthy,train,healthy"));
         assert!(m.contains("/d/helical1_30hz_High_2.zip,High,healthy,test,healthy"));
         assert!(m.contains("/d/helical4_50hz_Low_1.zip,Low,bearing_imbalance,test,other"));

@@ -289,7 +289,12 @@ fn manifest_fit_and_score_keep_conditions_apart_and_alarm_on_the_chipped_clips()
         assert!(["healthy", "gear", "other"].contains(&l["kind"].as_str().unwrap()));
     }
     // Each file against its own speed group: no warning.
-    assert_eq!(v["warnings"].as_array().unwrap().len(), 0, "{}", v["warnings"]);
+    assert_eq!(
+        v["warnings"].as_array().unwrap().len(),
+        0,
+        "{}",
+        v["warnings"]
+    );
     // The regression guard of the PHM09 study on the clips: the chipped clips alarm, the
     // training clip does not. (Twelve idler revolutions, six blocks of two: too short for the
     // own-orders evidence that names the 24T gear on the full files, see docs/phm09-study.md;
@@ -306,7 +311,10 @@ fn manifest_fit_and_score_keep_conditions_apart_and_alarm_on_the_chipped_clips()
         assert!(l["sigma"].as_f64().unwrap() > health_alarm(&v), "{l}");
     }
     let h = by("helical1_30hz");
-    assert_eq!((h["alarm"].as_bool(), h["kind"].as_str()), (Some(false), Some("healthy")));
+    assert_eq!(
+        (h["alarm"].as_bool(), h["kind"].as_str()),
+        (Some(false), Some("healthy"))
+    );
     // Every σ states the training files behind it.
     for i in v["indicators"].as_array().unwrap() {
         for hi in ["traditional", "sensitive", "own", "images", "shaft_orders"] {
@@ -319,9 +327,18 @@ fn manifest_fit_and_score_keep_conditions_apart_and_alarm_on_the_chipped_clips()
     let bad = write(
         &dir,
         "bad.csv",
-        &format!("path,condition\n{}/helical2_30hz_High_1_clip.zip,Medium\n", clips.display()),
+        &format!(
+            "path,condition\n{}/helical2_30hz_High_1_clip.zip,Medium\n",
+            clips.display()
+        ),
     );
-    let (ok, v) = gearlab(&["score", "--model", model.to_str().unwrap(), "--manifest", bad.to_str().unwrap()]);
+    let (ok, v) = gearlab(&[
+        "score",
+        "--model",
+        model.to_str().unwrap(),
+        "--manifest",
+        bad.to_str().unwrap(),
+    ]);
     assert!(!ok);
     let e = v["error"].as_str().unwrap();
     assert!(e.contains("Medium") && e.contains("High"), "{e}");
@@ -349,7 +366,10 @@ fn manifest_errors_name_row_and_column() {
             dir.join("x.json").to_str().unwrap(),
         ])
     };
-    let (ok, v) = fit_with(&format!("path,condition\n{0},High\n{0},Low\n", clip1.display()));
+    let (ok, v) = fit_with(&format!(
+        "path,condition\n{0},High\n{0},Low\n",
+        clip1.display()
+    ));
     assert!(!ok);
     let e = v["error"].as_str().unwrap();
     assert!(e.contains("row 3") && e.contains("`path`"), "{e}");

@@ -134,9 +134,8 @@ pub fn fit_references(
                 for p in 0..parts {
                     let (a, b) = (p * mine.len() / parts, (p + 1) * mine.len() / parts);
                     let test = &mine[a..b];
-                    let train: Vec<usize> = (0..r.records.len())
-                        .filter(|i| !test.contains(i))
-                        .collect();
+                    let train: Vec<usize> =
+                        (0..r.records.len()).filter(|i| !test.contains(i)).collect();
                     if train.len() < 2 || test.is_empty() {
                         continue;
                     }

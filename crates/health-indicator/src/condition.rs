@@ -304,7 +304,11 @@ pub fn choose(candidates: &[Option<&Condition>], label: &str, speed_hz: f64) -> 
         .filter_map(|(i, c)| c.filter(|c| c.label == label).map(|c| (i, c)))
         .collect();
     if mine.is_empty() {
-        let mut known: Vec<&str> = candidates.iter().flatten().map(|c| c.label.as_str()).collect();
+        let mut known: Vec<&str> = candidates
+            .iter()
+            .flatten()
+            .map(|c| c.label.as_str())
+            .collect();
         known.sort_unstable();
         known.dedup();
         return Err(Error::UnknownCondition {
@@ -318,9 +322,16 @@ pub fn choose(candidates: &[Option<&Condition>], label: &str, speed_hz: f64) -> 
         .copied()
         .min_by(|a, b| dist(a.1).total_cmp(&dist(b.1)))
         .ok_or_else(|| Error::NoModel(format!("condition {label}")))?;
-    let lo = mine.iter().map(|(_, c)| c.speed_range_hz[0]).fold(f64::INFINITY, f64::min);
-    let hi = mine.iter().map(|(_, c)| c.speed_range_hz[1]).fold(0.0, f64::max);
-    let warning = (!(speed_hz >= lo * (1.0 - SPEED_MARGIN) && speed_hz <= hi * (1.0 + SPEED_MARGIN)))
+    let lo = mine
+        .iter()
+        .map(|(_, c)| c.speed_range_hz[0])
+        .fold(f64::INFINITY, f64::min);
+    let hi = mine
+        .iter()
+        .map(|(_, c)| c.speed_range_hz[1])
+        .fold(0.0, f64::max);
+    let warning = (!(speed_hz >= lo * (1.0 - SPEED_MARGIN)
+        && speed_hz <= hi * (1.0 + SPEED_MARGIN)))
         .then(|| {
             format!(
                 "runs at {speed_hz:.3} Hz, outside the trained speeds {lo:.3}..{hi:.3} Hz of \
@@ -349,13 +360,19 @@ mod tests {
         assert_eq!(rows[1].line, 5);
         assert_eq!(rows[1].condition, "Low");
         assert_eq!(rows[1].state.as_deref(), Some("chipped"));
-        let e = parse_manifest("path,condition\na.zip,High\na.zip,Low\n", ManifestNeeds::default())
-            .unwrap_err();
+        let e = parse_manifest(
+            "path,condition\na.zip,High\na.zip,Low\n",
+            ManifestNeeds::default(),
+        )
+        .unwrap_err();
         assert!(matches!(e, Error::Manifest { row: 3, ref column, .. } if column == "path"));
         let e = parse_manifest("path,condition\na.zip,\n", ManifestNeeds::default()).unwrap_err();
         assert!(matches!(e, Error::Manifest { row: 2, ref column, .. } if column == "condition"));
-        let e = parse_manifest("path,condition\na.zip,High\n", ManifestNeeds { state: true })
-            .unwrap_err();
+        let e = parse_manifest(
+            "path,condition\na.zip,High\n",
+            ManifestNeeds { state: true },
+        )
+        .unwrap_err();
         assert!(matches!(e, Error::Manifest { row: 1, ref column, .. } if column == "state"));
         let e = parse_manifest("path,cond\n", ManifestNeeds::default()).unwrap_err();
         assert!(matches!(e, Error::Manifest { row: 1, ref column, .. } if column == "cond"));

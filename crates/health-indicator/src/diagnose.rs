@@ -9,7 +9,9 @@ use crate::calibrate::{ReferenceData, fit_references};
 use crate::condition::{Condition, speed_groups};
 use crate::error::{Error, Result};
 use crate::features::Features;
-use crate::hi::{CalibrationMethod, HealthIndicator, OwnOrdersHi, SensitiveHi, ShaftOrdersHi, TraditionalHi};
+use crate::hi::{
+    CalibrationMethod, HealthIndicator, OwnOrdersHi, SensitiveHi, ShaftOrdersHi, TraditionalHi,
+};
 use crate::localise::{Indicator, Localisation, localise};
 use crate::models::ModelSet;
 
@@ -259,7 +261,10 @@ pub fn diagnose(set: &ModelSet, f: &FileRecords) -> Result<FileDiagnosis> {
                 warnings.push(w);
             }
         }
-        let raws = recs.iter().map(|r| m.raw(r)).collect::<Result<Vec<f64>>>()?;
+        let raws = recs
+            .iter()
+            .map(|r| m.raw(r))
+            .collect::<Result<Vec<f64>>>()?;
         if raws.is_empty() {
             return Ok(());
         }

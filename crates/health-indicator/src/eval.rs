@@ -498,7 +498,11 @@ pub fn summarise_files(outcomes: &[FileOutcome]) -> Result<FileEvaluation> {
             localisation_accuracy: (!with_expect.is_empty()).then(|| {
                 with_expect
                     .iter()
-                    .filter(|o| o.expect.as_ref().is_some_and(|e| e.matches(&o.localisation)))
+                    .filter(|o| {
+                        o.expect
+                            .as_ref()
+                            .is_some_and(|e| e.matches(&o.localisation))
+                    })
                     .count() as f64
                     / with_expect.len() as f64
             }),
@@ -552,10 +556,19 @@ pub fn summarise_files(outcomes: &[FileOutcome]) -> Result<FileEvaluation> {
                 .collect(),
         });
     }
-    let is_gear = |o: &&FileOutcome| matches!(o.expect, Some(crate::condition::Expect::Gear { .. }));
+    let is_gear =
+        |o: &&FileOutcome| matches!(o.expect, Some(crate::condition::Expect::Gear { .. }));
     let is_other = |o: &&FileOutcome| matches!(o.expect, Some(crate::condition::Expect::Other));
-    let g: Vec<f64> = outcomes.iter().filter(is_gear).map(FileOutcome::gear_margin).collect();
-    let x: Vec<f64> = outcomes.iter().filter(is_other).map(FileOutcome::gear_margin).collect();
+    let g: Vec<f64> = outcomes
+        .iter()
+        .filter(is_gear)
+        .map(FileOutcome::gear_margin)
+        .collect();
+    let x: Vec<f64> = outcomes
+        .iter()
+        .filter(is_other)
+        .map(FileOutcome::gear_margin)
+        .collect();
     let gear_evidence_auc = if g.is_empty() || x.is_empty() {
         None
     } else {

@@ -848,7 +848,11 @@ impl HealthIndicator for OwnOrdersHi {
         .layout(f)?;
         let mut names = Vec::new();
         let mut groups = Vec::new();
-        let image = |k: u64| self.image_periods.iter().any(|&q| k % u64::from(q.max(1)) == 0);
+        let image = |k: u64| {
+            self.image_periods
+                .iter()
+                .any(|&q| k % u64::from(q.max(1)) == 0)
+        };
         for g in &full.groups {
             let first = &full.names[g.start];
             let own = segment_harmonic(first)

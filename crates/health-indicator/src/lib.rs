@@ -43,6 +43,11 @@ pub mod hi;
 pub mod localise;
 pub mod models;
 
+pub use calibrate::{FileCalibration, ReferenceData, fit_references};
+pub use condition::{
+    Condition, Expect, ManifestNeeds, ManifestRow, Role, parse_manifest, speed_groups,
+};
+pub use diagnose::{FileDiagnosis, FileIndicator, FileRecords, ShaftRecords, diagnose, fit_set};
 pub use error::{Error, ParamProblem, Result};
 pub use eval::{EvalConfig, Evaluation, Split, StateSummary, auc, evaluate};
 pub use features::{EnsembleBaseline, FeatureParams, Features, GearRef, Segment, segment_signal};
@@ -51,9 +56,6 @@ pub use hi::{
     MODEL_FORMAT_VERSION, Model, OwnOrdersHi, SensitiveHi, ShaftOrdersHi, TraditionalHi,
     image_periods, indicator_for, own_harmonic,
 };
-pub use calibrate::{FileCalibration, ReferenceData, fit_references};
-pub use diagnose::{FileDiagnosis, FileIndicator, FileRecords, ShaftRecords, diagnose, fit_set};
-pub use condition::{Condition, Expect, ManifestNeeds, ManifestRow, Role, parse_manifest, speed_groups};
 pub use localise::{ALARM_SIGMA, Indicator, Kind, Localisation, localise};
 pub use models::{GearScore, ModelSet};
 

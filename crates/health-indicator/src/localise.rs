@@ -248,13 +248,19 @@ mod tests {
         assert_eq!((z24.shaft.as_deref(), z24.teeth), (Some("idler"), Some(24)));
         // Large shaft orders alarm but do not argue against the gear.
         let z24b = localise("b", &base(20.0, 5.0, 12.0, 90.0), &shafts());
-        assert_eq!((z24b.kind, z24b.teeth, z24b.sigma), (Kind::Gear, Some(24), 90.0));
+        assert_eq!(
+            (z24b.kind, z24b.teeth, z24b.sigma),
+            (Kind::Gear, Some(24), 90.0)
+        );
         // Shared orders alone moved: the gear that owns none of its orders.
         let z48 = localise("c", &base(2.0, 2.0, 12.0, 1.0), &shafts());
         assert_eq!((z48.kind, z48.teeth), (Kind::Gear, Some(48)));
         // The idler's image orders moved more than its own: another shaft's content.
         let other = localise("d", &base(20.0, 40.0, 12.0, 1.0), &shafts());
-        assert_eq!((other.alarm, other.kind, other.teeth), (true, Kind::Other, None));
+        assert_eq!(
+            (other.alarm, other.kind, other.teeth),
+            (true, Kind::Other, None)
+        );
         assert_eq!(other.candidate, Some(("idler".to_string(), 24)));
     }
 }

@@ -222,6 +222,11 @@ fn version_one_models_are_read_and_unknown_versions_named() {
     let block = (raw - old.calibration.mean) / old.calibration.std;
     assert!((old.file_sigma(&[raw]) - block).abs() < 1e-12);
     v["format_version"] = 3.into();
-    let e = Model::from_json(&v.to_string(), None).unwrap_err().to_string();
-    assert!(e.contains("version 3") && e.contains("1..=2") && e.contains("refit"), "{e}");
+    let e = Model::from_json(&v.to_string(), None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("version 3") && e.contains("1..=2") && e.contains("refit"),
+        "{e}"
+    );
 }

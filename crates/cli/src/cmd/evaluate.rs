@@ -25,8 +25,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, anyhow, bail};
 use health_indicator::eval::{
-    FileOutcome, SplitIndices, evaluate_split, group_folds, split_groups, split_records,
-    summarise, summarise_files,
+    FileOutcome, SplitIndices, evaluate_split, group_folds, split_groups, split_records, summarise,
+    summarise_files,
 };
 use health_indicator::{
     Expect, FeatureParams, Features, HealthIndicator, ManifestNeeds, Role, SensitiveHi,
@@ -441,7 +441,10 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
         let healthy: Vec<usize> = (0..inputs.len())
             .filter(|&k| state_of(&inputs[k]) == "healthy")
             .collect();
-        let names: Vec<String> = healthy.iter().map(|k| file_name(&inputs[*k].path)).collect();
+        let names: Vec<String> = healthy
+            .iter()
+            .map(|k| file_name(&inputs[*k].path))
+            .collect();
         let split = split_groups(&names, args.test_fraction, args.seed)?;
         split.train.iter().map(|&j| healthy[j]).collect()
     };
@@ -462,7 +465,11 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
         .chain((0..inputs.len()).filter(|k| !train_idx.contains(k)))
         .collect();
     for &k in &order {
-        say(format!("evaluate: {} ({})", inputs[k].path.display(), inputs[k].label));
+        say(format!(
+            "evaluate: {} ({})",
+            inputs[k].path.display(),
+            inputs[k].label
+        ));
         analysed[k] = Some(analyse_file(
             &inputs[k].path,
             &rig,
@@ -510,9 +517,10 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
             block_sigmas: ind.block_sigmas.clone(),
             file_sigma: ind.indicator.sigma,
             localisation: sc.diagnosis.localisation.clone(),
-            expect: input.expect.clone().or_else(|| {
-                (state_of(input) == "healthy").then_some(Expect::Healthy)
-            }),
+            expect: input
+                .expect
+                .clone()
+                .or_else(|| (state_of(input) == "healthy").then_some(Expect::Healthy)),
         });
         scored.push(sc);
     }
@@ -580,7 +588,12 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
         train_inputs.len(),
         summary["held_out_healthy_files"]
             .as_array()
-            .map(|a| a.iter().filter_map(|v| v.as_str()).map(|p| file_name(Path::new(p))).collect::<Vec<_>>().join(", "))
+            .map(|a| a
+                .iter()
+                .filter_map(|v| v.as_str())
+                .map(|p| file_name(Path::new(p)))
+                .collect::<Vec<_>>()
+                .join(", "))
             .unwrap_or_default()
     );
     for s in &ev.states {
@@ -591,7 +604,8 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
             s.auc.map_or("-".into(), |a| format!("{a:.3}")),
             s.median_sigma,
             s.alarm_rate,
-            s.localisation_accuracy.map_or("-".into(), |a| format!("{a:.2}")),
+            s.localisation_accuracy
+                .map_or("-".into(), |a| format!("{a:.2}")),
             if s.auc_below_half {
                 "  AUC < 0.5: this HI ranks the state BELOW healthy"
             } else {
@@ -600,12 +614,21 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
         ));
     }
     if let Some(a) = ev.gear_evidence_auc {
-        text.push_str(&format!("gear evidence AUC (expect gear vs expect other): {a:.3}\n"));
+        text.push_str(&format!(
+            "gear evidence AUC (expect gear vs expect other): {a:.3}\n"
+        ));
     }
     for w in score_json["warnings"].as_array().into_iter().flatten() {
-        say(format!("evaluate: warning: {}", w.as_str().unwrap_or_default()));
+        say(format!(
+            "evaluate: warning: {}",
+            w.as_str().unwrap_or_default()
+        ));
     }
-    text.push_str(&format!("wrote {}, {}\n", csv_path.display(), json_path.display()));
+    text.push_str(&format!(
+        "wrote {}, {}\n",
+        csv_path.display(),
+        json_path.display()
+    ));
     Ok(Report::new(
         json!({
             "csv": csv_path.display().to_string(),

@@ -410,12 +410,21 @@ pub fn fit_analysed(
     let mut names: Vec<&String> = files.iter().map(|f| &f.file).collect();
     names.sort();
     if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
-        bail!("two training files are named {} (file names identify files in the model)", w[0]);
+        bail!(
+            "two training files are named {} (file names identify files in the model)",
+            w[0]
+        );
     }
     let mut set = fit_set(&files, calibration).context("fitting the healthy references")?;
     let mut setups = BTreeMap::new();
     let mut baselines = BTreeMap::new();
-    for (si, (shaft, sb0)) in analysed.first().map(Vec::as_slice).unwrap_or(&[]).iter().enumerate() {
+    for (si, (shaft, sb0)) in analysed
+        .first()
+        .map(Vec::as_slice)
+        .unwrap_or(&[])
+        .iter()
+        .enumerate()
+    {
         let teeth = rig.shafts[shaft].gear_teeth.clone();
         for (gi, &z) in teeth.iter().enumerate() {
             let recs: Vec<Features> = files
@@ -424,9 +433,15 @@ pub fn fit_analysed(
                 .filter_map(|s| s.gears.get(gi))
                 .flat_map(|g| g.1.iter().cloned())
                 .collect();
-            baselines.insert(format!("{shaft}/{}", gear_name(z)), EnsembleBaseline::fit(&recs)?);
+            baselines.insert(
+                format!("{shaft}/{}", gear_name(z)),
+                EnsembleBaseline::fit(&recs)?,
+            );
         }
-        let speeds = analysed.iter().filter_map(|a| a.get(si)).map(|(_, s)| s.speed_hz);
+        let speeds = analysed
+            .iter()
+            .filter_map(|a| a.get(si))
+            .map(|(_, s)| s.speed_hz);
         setups.insert(
             shaft.clone(),
             ShaftSetup {
@@ -445,7 +460,10 @@ pub fn fit_analysed(
         channel: channel.to_string(),
         revs_per_block,
         shafts: setups,
-        healthy_files: inputs.iter().map(|i| i.path.display().to_string()).collect(),
+        healthy_files: inputs
+            .iter()
+            .map(|i| i.path.display().to_string())
+            .collect(),
         conditions: inputs.iter().map(|i| i.label.clone()).collect(),
         baselines,
     };
@@ -475,7 +493,14 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     let mut analysed = Vec::with_capacity(inputs.len());
     for i in &inputs {
         say(ctx, &format!("fit: {} ({})", i.path.display(), i.label));
-        analysed.push(analyse_file(&i.path, &rig, &shafts, &channel, args.revs_per_block, &mut spr)?);
+        analysed.push(analyse_file(
+            &i.path,
+            &rig,
+            &shafts,
+            &channel,
+            args.revs_per_block,
+            &mut spr,
+        )?);
     }
     let (set, _) = fit_analysed(
         &rig,
@@ -505,7 +530,14 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         let fc = m
             .file_calibration
             .as_ref()
-            .map(|c| format!("file σ {:.3} ({}, {} files)", c.std, c.method(), c.n_training_files))
+            .map(|c| {
+                format!(
+                    "file σ {:.3} ({}, {} files)",
+                    c.std,
+                    c.method(),
+                    c.n_training_files
+                )
+            })
             .unwrap_or_default();
         text.push_str(&format!(
             "  {:8} {:12} {:12} {:28} {:4} records, {} σ = {:.4}; {}\n",

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use health_indicator::condition::DEFAULT_CONDITION;
 use health_indicator::{
-    FileDiagnosis, FileRecords, Features, Localisation, ManifestNeeds, ModelSet, diagnose,
+    Features, FileDiagnosis, FileRecords, Localisation, ManifestNeeds, ModelSet, diagnose,
 };
 use order_tracking::Rig;
 use serde_json::json;
@@ -130,8 +130,8 @@ pub fn score_file(
         .map(|(k, s)| (k.clone(), s.bandwidth_orders))
         .collect();
     let records = file_records(&input.label, analysed, rig, &bw)?;
-    let mut diagnosis = diagnose(set, &records)
-        .with_context(|| format!("scoring {}", input.path.display()))?;
+    let mut diagnosis =
+        diagnose(set, &records).with_context(|| format!("scoring {}", input.path.display()))?;
     if set.labels().is_empty() {
         for (shaft, sb) in analysed {
             let setup = prov.shafts.get(shaft).and_then(|s| s.training_speed_hz);
@@ -177,17 +177,18 @@ pub fn report(
         for sr in &s.records.shafts {
             for (z, recs) in &sr.gears {
                 let find = |hi: &str| {
-                    d.indicators
-                        .iter()
-                        .find(|i| {
-                            i.indicator.shaft == sr.shaft
-                                && i.indicator.teeth == Some(*z)
-                                && i.indicator.hi == hi
-                        })
+                    d.indicators.iter().find(|i| {
+                        i.indicator.shaft == sr.shaft
+                            && i.indicator.teeth == Some(*z)
+                            && i.indicator.hi == hi
+                    })
                 };
                 let (trad, sens, own) = (find("traditional"), find("sensitive"), find("own"));
                 let images = find("images");
-                let gear = recs.first().map(|r| r.gear.gear.clone()).unwrap_or_default();
+                let gear = recs
+                    .first()
+                    .map(|r| r.gear.gear.clone())
+                    .unwrap_or_default();
                 let baseline = prov.baselines.get(&format!("{}/{gear}", sr.shaft));
                 for (b, f) in recs.iter().enumerate() {
                     let at = |i: Option<&health_indicator::FileIndicator>| {
