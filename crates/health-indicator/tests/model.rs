@@ -50,7 +50,7 @@ fn corrupt_and_foreign_models_are_refused() {
         Model::from_json(&v.to_string(), None),
         Err(Error::ModelVersion {
             found: 99,
-            expected: 1
+            expected: health_indicator::MODEL_FORMAT_VERSION
         })
     ));
     // Inconsistent content: a negative spread, a missing mean.
