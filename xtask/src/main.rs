@@ -1,9 +1,10 @@
 //! Project chores in the matklad `xtask` style: `cargo xtask <task>`.
 //!
 //! - `ci`: the whole gate, in order: `cargo fmt --check`, `cargo clippy --workspace
-//!   --all-targets -- -D warnings`, `cargo test --workspace`, then the regression suite
-//!   (`regress`) once `fixtures/golden/` holds golden files. This is what `.ci/run` runs and
-//!   what the README names as the test command.
+//!   --all-targets -- -D warnings`, `cargo test --workspace`, the Python package (see
+//!   [`python`]: virtualenv, `maturin develop`, clippy on the bindings, pytest), then the
+//!   regression suite (`regress`) once `fixtures/golden/` holds golden files. This is what
+//!   `.ci/run` runs and what the README names as the test command.
 //! - `regress [--bless]`: runs the `gearlab` binary on the fixtures (`fixtures/sim`,
 //!   `fixtures/phm09`), collects the metrics it prints under `--json`, and compares them with
 //!   `fixtures/golden/*.json` (each metric with its own tolerance). `--bless` rewrites them.
@@ -15,6 +16,7 @@
 //!   splits run 1 / run 2, both channels, one model mixing speeds and loads) on the PHM09
 //!   helical zips in DIR; writes `study.md` and each evaluation under `target/phm09`. Not
 //!   part of `ci`.
+//! - `python`: the Python package step of `ci` on its own.
 //! - `tidy`: no `.unwrap()`/`.expect(`/`panic!(` in the library crates' non-test code (also a
 //!   `#[test]`, so `cargo test` runs it).
 
@@ -22,6 +24,7 @@ mod fixtures;
 mod fuzz;
 mod gearlab;
 mod phm09;
+mod python;
 mod regress;
 mod tidy;
 
@@ -31,12 +34,13 @@ use std::process::{Command, ExitCode};
 const HELP: &str = "cargo xtask <task>
 
 tasks:
-  ci                   fmt --check, clippy -D warnings, tests, regress (the CI gate)
+  ci                   fmt --check, clippy -D warnings, tests, Python package, regress (the CI gate)
   regress [--bless]    compare fixture metrics with fixtures/golden (--bless rewrites them)
   fixtures [--check]   regenerate fixtures/sim from fixed seeds (--check: compare only)
   fuzz [--seconds N]   run each cargo-fuzz target for N s (default 60); not part of ci
   phm09 --data DIR     the PHM09 study (docs/phm09-study.md) on the helical zips in DIR
-  tidy                 no unwrap/expect/panic! in library crates' non-test code";
+  tidy                 no unwrap/expect/panic! in library crates' non-test code
+  python               the Python package step of ci alone (venv, maturin develop, pytest)";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -49,6 +53,7 @@ fn main() -> ExitCode {
         "fuzz" => fuzz_args(rest).and_then(fuzz::run),
         "tidy" => tidy_task(),
         "phm09" => phm09::parse(rest).and_then(|o| phm09::run(&o)),
+        "python" => flags(rest, &[]).and_then(|_| python::run_step()),
         "help" | "--help" | "-h" => {
             println!("{HELP}");
             Ok(())
@@ -154,6 +159,7 @@ fn ci() -> Result<(), String> {
         ]),
     )?;
     run("cargo test", cargo().args(["test", "--workspace"]))?;
+    python::run_step()?;
     if regress::has_goldens() {
         eprintln!("\n== xtask: regress ==");
         regress::run(false)?;
