@@ -364,6 +364,8 @@ fn ml_dataset_mode_keeps_records_and_writes_a_manifest_and_quoted_tables() {
         "keep_records = true\ndetectors = [\"diff.fm4\", \"sa.fm0\"]",
         "\n[sweep]\n\"simulation.snr_db\" = [20.0, 30.0]\n\"simulation.load_nm\" = [15.0, 20.0]\n",
     );
+    // Two speeds: their feature sets differ (segments up to each speed's bandwidth).
+    let text = text.replace("speeds_rps = [45.0]", "speeds_rps = [45.0, 30.0]");
     let cfg = write(&dir, "ml.toml", &text);
     let out = dir.join("out");
     let (ok, v) = run(&[
@@ -373,8 +375,13 @@ fn ml_dataset_mode_keeps_records_and_writes_a_manifest_and_quoted_tables() {
         out.to_str().unwrap(),
     ]);
     assert!(ok, "{v}");
-    // 4 variants × (4 healthy + 2 faulty) records.
-    let n_records = 4 * 6;
+    // 4 variants × 2 speeds × (4 healthy + 2 faulty) records.
+    let n_records = 4 * 2 * 6;
+    // features.csv: one header, every row as long as it (the csv reader is strict).
+    let mut fr = csv::Reader::from_path(out.join("features.csv")).unwrap();
+    let fh = fr.headers().unwrap().len();
+    let frows: Vec<csv::StringRecord> = fr.records().map(|r| r.unwrap()).collect();
+    assert!(frows.len() >= n_records && frows.iter().all(|r| r.len() == fh));
     let mut rd = csv::Reader::from_path(out.join("manifest.csv")).unwrap();
     let header = rd.headers().unwrap().clone();
     for col in [
@@ -420,7 +427,7 @@ fn ml_dataset_mode_keeps_records_and_writes_a_manifest_and_quoted_tables() {
         );
     }
     let erows: Vec<csv::StringRecord> = ev.records().map(|r| r.unwrap()).collect();
-    assert_eq!(erows.len(), 4 * 3, "4 variants × (healthy test + 2 states)");
+    assert_eq!(erows.len(), 4 * 2 * 3, "4 variants × 2 speeds × (healthy test + 2 states)");
     for r in &erows {
         assert_eq!(r.len(), eh.len(), "a row split by an unquoted comma: {r:?}");
     }

@@ -274,6 +274,7 @@ pub fn evaluate(r: &Resolved, dir: &Path, out: &OutDir) -> Result<Evaluation> {
     let mut manifest = Manifest {
         w: csv::Writer::from_writer(out.stream("manifest.csv")?),
         header: None,
+        columns: feature_columns(&ctx)?,
     };
     let mut header_written = false;
     let mut groups = Vec::new();
@@ -305,10 +306,49 @@ pub fn evaluate(r: &Resolved, dir: &Path, out: &OutDir) -> Result<Evaluation> {
     })
 }
 
+/// The feature columns of `features.csv` and `manifest.csv`: every feature except the
+/// per-order segment energies, the union over every (variant, speed) group (sorted by name),
+/// from the first healthy record of each group.
+fn feature_columns(ctx: &Ctx<'_>) -> Result<Vec<String>> {
+    let r = ctx.r;
+    let healthy_i = r
+        .states
+        .iter()
+        .position(|s| s.eq_ignore_ascii_case("healthy"))
+        .unwrap_or(0);
+    let mut set = std::collections::BTreeSet::new();
+    for v in &r.variants {
+        let pair = v.model.gear.check()?;
+        let zg = pair.gear().teeth;
+        let gear = GearRef::new("simulated", "output", "gear", zg);
+        for (si, &speed) in r.config.campaign.speeds_rps.iter().enumerate() {
+            let Some(case) = ctx.cases(v.index, si, healthy_i).into_iter().next() else {
+                continue;
+            };
+            let rec = ctx.read(&case)?;
+            let nominal = speed * f64::from(pair.pinion().teeth) / f64::from(zg);
+            for (_, _, f) in features_of(&rec, &gear, v.model.simulation.sample_rate_hz, nominal)?
+                .iter()
+                .take(1)
+            {
+                set.extend(
+                    f.names
+                        .iter()
+                        .filter(|k| !k.starts_with("seg") || k.ends_with(".rms"))
+                        .cloned(),
+                );
+            }
+        }
+    }
+    Ok(set.into_iter().collect())
+}
+
 /// `manifest.csv`: one row per record, for pandas (`pd.read_csv`) without glue.
 struct Manifest {
     w: csv::Writer<crate::write::AtomicFile>,
     header: Option<Vec<String>>,
+    /// Feature columns: the union over every group (speeds differ in their segments).
+    columns: Vec<String>,
 }
 
 /// Files of a kept record, in manifest column order.
@@ -316,14 +356,10 @@ const RECORD_COLUMNS: [&str; 5] = ["vertical", "horizontal", "axial", "tach", "p
 
 impl Manifest {
     fn row(&mut self, rec: &CaseResult, label: &str, blocks: &[Block]) -> Result<()> {
-        let Some((_, _, first)) = blocks.first() else {
+        if blocks.is_empty() {
             return Ok(());
-        };
-        let names: Vec<&String> = first
-            .names
-            .iter()
-            .filter(|k| !k.starts_with("seg") || k.ends_with(".rms"))
-            .collect();
+        }
+        let names = self.columns.clone();
         if self.header.is_none() {
             let mut h: Vec<String> = [
                 "case",
@@ -364,13 +400,15 @@ impl Manifest {
             );
         }
         // Features: the mean over the record's blocks.
-        for n in names {
-            let v: f64 = blocks
-                .iter()
-                .map(|(_, _, f)| f.get(n).unwrap_or(f64::NAN))
-                .sum::<f64>()
-                / blocks.len() as f64;
-            row.push(format!("{v}"));
+        for n in &names {
+            // A feature this record's speed does not have (a segment beyond its bandwidth)
+            // is an empty field.
+            let vals: Vec<f64> = blocks.iter().filter_map(|(_, _, f)| f.get(n)).collect();
+            if vals.is_empty() {
+                row.push(String::new());
+            } else {
+                row.push(format!("{}", vals.iter().sum::<f64>() / vals.len() as f64));
+            }
         }
         self.w.write_record(&row).map_err(csv_err)
     }
@@ -507,7 +545,6 @@ fn evaluate_group(
             let blocks = features_of(&rec, &gear, fs, nominal_gear_hz)?;
             manifest.row(&rec, &label, &blocks)?;
             for (record, b, f) in &blocks {
-                let map = f.to_map();
                 if !*header_written {
                     let mut h = vec![
                         "case".to_string(),
@@ -517,11 +554,7 @@ fn evaluate_group(
                         "record".into(),
                         "block".into(),
                     ];
-                    h.extend(
-                        map.keys()
-                            .filter(|k| !k.starts_with("seg") || k.ends_with(".rms"))
-                            .cloned(),
-                    );
+                    h.extend(manifest.columns.iter().cloned());
                     csv.write_record(&h).map_err(csv_err)?;
                     *header_written = true;
                 }
@@ -534,9 +567,10 @@ fn evaluate_group(
                     b.to_string(),
                 ];
                 row.extend(
-                    map.iter()
-                        .filter(|(k, _)| !k.starts_with("seg") || k.ends_with(".rms"))
-                        .map(|(_, v)| format!("{v}")),
+                    manifest
+                        .columns
+                        .iter()
+                        .map(|n| f.get(n).map(|v| format!("{v}")).unwrap_or_default()),
                 );
                 csv.write_record(&row).map_err(csv_err)?;
                 all_rms.push(f.get("diff.rms").unwrap_or(f64::NAN));
