@@ -67,7 +67,9 @@ struct RefRecords {
 /// Fits the set: files grouped by label, each label's files by speed ([`speed_groups`] on
 /// each shaft's speed); per group and gear the traditional, sensitive and own-orders HIs, per
 /// group and shaft the shaft-order HI, block calibration `block`; the file calibration pooled
-/// over the groups ([`fit_references`]). A gear without own orders gets no own-orders model.
+/// over the groups ([`fit_references`]). A gear without own orders gets no own-orders model; the own-orders, image
+/// and shaft-order HIs are left out where the training data leave them undefined (a feature
+/// without spread, too few blocks), the traditional and sensitive HIs never.
 pub fn fit_set(files: &[FileRecords], block: CalibrationMethod) -> Result<ModelSet> {
     let first = files.first().ok_or(Error::TooFewRecords {
         what: "fitting (files)",
@@ -157,7 +159,16 @@ pub fn fit_set(files: &[FileRecords], block: CalibrationMethod) -> Result<ModelS
                         }
                     }
                 }
-                models.extend(fit_refs(hi.as_ref(), &refs, block)?);
+                let fitted = fit_refs(hi.as_ref(), &refs, block);
+                match (hi.name(), fitted) {
+                    (_, Ok(m)) => models.extend(m),
+                    // The auxiliary HIs are skipped where the data leave them undefined.
+                    (
+                        "own" | "images",
+                        Err(Error::ZeroVariance { .. } | Error::TooFewRecords { .. }),
+                    ) => {}
+                    (_, Err(e)) => return Err(e),
+                }
             }
         }
         // Shaft orders.
@@ -176,7 +187,12 @@ pub fn fit_set(files: &[FileRecords], block: CalibrationMethod) -> Result<ModelS
             }
             refs.push(rr);
         }
-        models.extend(fit_refs(&ShaftOrdersHi, &refs, block)?);
+        // Auxiliary: skipped where a shaft order has no spread (e.g. a constructed signal).
+        match fit_refs(&ShaftOrdersHi, &refs, block) {
+            Ok(m) => models.extend(m),
+            Err(Error::ZeroVariance { .. } | Error::TooFewRecords { .. }) => {}
+            Err(e) => return Err(e),
+        }
     }
     Ok(ModelSet::from_models(models))
 }
