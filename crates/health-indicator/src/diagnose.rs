@@ -67,9 +67,10 @@ struct RefRecords {
 /// Fits the set: files grouped by label, each label's files by speed ([`speed_groups`] on
 /// each shaft's speed); per group and gear the traditional, sensitive and own-orders HIs, per
 /// group and shaft the shaft-order HI, block calibration `block`; the file calibration pooled
-/// over the groups ([`fit_references`]). A gear without own orders gets no own-orders model; the own-orders, image
-/// and shaft-order HIs are left out where the training data leave them undefined (a feature
-/// without spread, too few blocks), the traditional and sensitive HIs never.
+/// over the groups ([`fit_references`]). A gear without own orders gets no own-orders model;
+/// the own-orders, image and shaft-order HIs are left out where the training data leave them
+/// undefined (a feature without spread, too few blocks), the traditional and sensitive HIs
+/// never.
 pub fn fit_set(files: &[FileRecords], block: CalibrationMethod) -> Result<ModelSet> {
     let first = files.first().ok_or(Error::TooFewRecords {
         what: "fitting (files)",
