@@ -14,6 +14,7 @@
 //! - `tidy`: no `.unwrap()`/`.expect(`/`panic!(` in the library crates' non-test code (also a
 //!   `#[test]`, so `cargo test` runs it).
 
+mod docs;
 mod fixtures;
 mod fuzz;
 mod gearlab;
@@ -30,7 +31,8 @@ tasks:
   regress [--bless]    compare fixture metrics with fixtures/golden (--bless rewrites them)
   fixtures [--check]   regenerate fixtures/sim from fixed seeds (--check: compare only)
   fuzz [--seconds N]   run each cargo-fuzz target for N s (default 60); not part of ci
-  tidy                 no unwrap/expect/panic! in library crates' non-test code";
+  tidy                 no unwrap/expect/panic! in library crates' non-test code
+  docs                 run every command block of README.md and docs/tutorial.md (part of ci)";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -42,6 +44,7 @@ fn main() -> ExitCode {
         "fixtures" => flags(rest, &["--check"]).and_then(|f| fixtures::run(f.contains(&"--check"))),
         "fuzz" => fuzz_args(rest).and_then(fuzz::run),
         "tidy" => tidy_task(),
+        "docs" => docs::run(),
         "help" | "--help" | "-h" => {
             println!("{HELP}");
             Ok(())
@@ -147,6 +150,8 @@ fn ci() -> Result<(), String> {
         ]),
     )?;
     run("cargo test", cargo().args(["test", "--workspace"]))?;
+    eprintln!("\n== xtask: docs ==");
+    docs::run()?;
     if regress::has_goldens() {
         eprintln!("\n== xtask: regress ==");
         regress::run(false)?;

@@ -111,8 +111,8 @@ fn synthetic_orders_and_outputs() {
         "spectrum.npy",
         "blocks.csv",
         "summary.json",
-        "sa.svg",
-        "spectrum.svg",
+        "sa.png",
+        "spectrum.png",
     ] {
         assert!(dir.join(name).exists(), "{name} missing");
     }

@@ -95,7 +95,7 @@ fn simulate_writes_the_record_format_and_reports_timing() {
     .unwrap();
     assert!(!pulses.is_empty());
     assert!(out.join("r.csv").exists());
-    assert!(out.join("r.svg").exists());
+    assert!(out.join("r.png").exists());
 }
 
 #[test]

@@ -104,6 +104,7 @@ fn reduced_campaign_table_shards_and_resume() {
         "evaluation.json",
         "features.csv",
         "run-log.json",
+        "claims.json",
     ] {
         assert!(single.join(f).exists(), "{f} missing");
     }
@@ -112,8 +113,7 @@ fn reduced_campaign_table_shards_and_resume() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     for f in [
-        "fig06_gms",
-        "sa_per_state",
+        "fig06_gms_sa",
         "fig07_spectrum_map",
         "fig08_trends",
         "fig10_segments",
@@ -124,6 +124,27 @@ fn reduced_campaign_table_shards_and_resume() {
             "figure {f} missing: {figs:?}"
         );
     }
+    let summary = std::fs::read_to_string(single.join("summary.md")).unwrap();
+    assert!(
+        summary.contains("## Paper vs this run"),
+        "no claims section"
+    );
+    let claims: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(single.join("claims.json")).unwrap())
+            .unwrap();
+    // The three mesh claims are always measurable (they need only the healthy mesh).
+    let mesh = claims
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| {
+            c["id"]
+                .as_str()
+                .is_some_and(|i| i.starts_with("single_pair") || i.starts_with("gms_"))
+        })
+        .filter(|c| c["value"].is_number())
+        .count();
+    assert_eq!(mesh, 3, "{claims}");
     let total = v["computed"].as_u64().unwrap();
     assert_eq!(total, 8 + 3 * 2);
 

@@ -53,8 +53,9 @@ fn geometry_default_is_the_paper_rig() {
     assert!((v["base_helix_angle_deg"].as_f64().unwrap() - bb).abs() < 1e-9);
     assert!((v["centre_distance_mm"].as_f64().unwrap() - (r1 + r2)).abs() < 1e-9);
     let s = &v["slices"];
-    assert_eq!(s["count"], 50);
-    assert_eq!(s["z_mm"].as_array().unwrap().len(), 50);
+    // Reference: `stiffness.slices = 60` in configs/paper-helical.toml (the embedded rig).
+    assert_eq!(s["count"], 60);
+    assert_eq!(s["z_mm"].as_array().unwrap().len(), 60);
     assert!((s["total_lag_cycles"].as_f64().unwrap() - eb).abs() < 1e-9);
     assert!((v["pinion"]["tip_radius_mm"].as_f64().unwrap() - (r1 + 3.0)).abs() < 1e-9);
     assert!(v["config"].as_str().unwrap().contains("paper-helical"));
@@ -75,7 +76,14 @@ fn geometry_of_a_config_file_and_readable_table() {
     assert_eq!(v["slices"]["count"], 10);
     assert_eq!(v["base_helix_angle_deg"], 0.0);
     let d = tmp("profiles");
-    let (ok, v, _) = gearlab(&["geometry", "--json", "--plot", d.to_str().unwrap()]);
+    let (ok, v, _) = gearlab(&[
+        "geometry",
+        "--json",
+        "--format",
+        "svg",
+        "--plot",
+        d.to_str().unwrap(),
+    ]);
     assert!(ok);
     assert_eq!(v["plots"].as_array().unwrap().len(), 1);
     let svg = std::fs::read_to_string(d.join("tooth-profiles.svg")).unwrap();

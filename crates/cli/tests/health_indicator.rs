@@ -193,7 +193,7 @@ fn evaluate_writes_table_and_plot() {
             assert!(r["auc"].is_null());
         }
     }
-    for f in ["evaluation.csv", "evaluation.json", "hi-per-state.svg"] {
+    for f in ["evaluation.csv", "evaluation.json", "hi-per-state.png"] {
         assert!(out.join(f).exists(), "{f} missing");
     }
     let csv = std::fs::read_to_string(out.join("evaluation.csv")).unwrap();

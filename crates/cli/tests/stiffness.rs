@@ -73,8 +73,8 @@ fn all_states_of_the_default_rig_with_files() {
         "single-pair-BT3.csv",
         "summary.json",
         "run.json",
-        "gms-revolution.svg",
-        "single-pair.svg",
+        "gms-revolution.png",
+        "single-pair.png",
     ] {
         assert!(out.join(f).is_file(), "missing {f}");
     }

@@ -50,8 +50,8 @@ pub struct Args {
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
-    /// Plot format: svg or png.
-    #[arg(long, default_value = "svg")]
+    /// Plot format: png (default), svg, or both.
+    #[arg(long, default_value = "png")]
     pub format: String,
 }
 
@@ -166,7 +166,7 @@ fn write_outputs(a: &Analysis, dir: &Path, format: &str) -> anyhow::Result<serde
                     a.shaft, a.revolutions, a.speed_hz
                 ),
                 x_label: "shaft angle (rev)".into(),
-                y_label: a.channel.clone(),
+                y_label: format!("{}, channel unit (g, V…)", a.channel),
                 series: vec![Series::line("SA", angle.clone(), b.sa.clone())],
                 ..Panel::default()
             },
@@ -174,7 +174,7 @@ fn write_outputs(a: &Analysis, dir: &Path, format: &str) -> anyhow::Result<serde
                 title: "Difference signal (gearmesh ±2 sidebands and shaft orders 1–7 removed)"
                     .into(),
                 x_label: "shaft angle (rev)".into(),
-                y_label: a.channel.clone(),
+                y_label: format!("{}, channel unit (g, V…)", a.channel),
                 series: vec![
                     Series::line("difference", angle.clone(), b.difference.clone()),
                     Series::line("envelope", angle, b.envelope.clone()),
@@ -203,16 +203,17 @@ fn write_outputs(a: &Analysis, dir: &Path, format: &str) -> anyhow::Result<serde
         &spec_plot,
         &[Panel {
             title: format!(
-                "Order spectrum of the SA, {} shaft (gears {:?}; grey lines: gearmesh harmonics)",
+                "Order spectrum of the SA, {} shaft (gears {:?})",
                 a.shaft, a.filter.gear_teeth
             ),
             x_label: "shaft order".into(),
-            y_label: "amplitude".into(),
+            y_label: "amplitude, channel unit (g, V…)".into(),
             series: vec![
                 Series::line("SA spectrum", orders, amp[1..=kmax].to_vec()),
                 Series::points("±1, ±2 sidebands", sbx, sby),
             ],
             vlines: gm,
+            vline_label: "gearmesh harmonics".into(),
             log_y: true,
             ..Panel::default()
         }],
@@ -232,9 +233,7 @@ fn write_outputs(a: &Analysis, dir: &Path, format: &str) -> anyhow::Result<serde
 
 /// Runs the subcommand.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
-    if !["svg", "png"].contains(&args.format.as_str()) {
-        bail!("--format must be svg or png, got {:?}", args.format);
-    }
+    crate::plot::check_format(&args.format)?;
     if args.revs_per_block == Some(0) {
         bail!("--revs-per-block must be at least 1");
     }

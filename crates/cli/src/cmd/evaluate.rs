@@ -78,8 +78,8 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "evaluation")]
     pub out: PathBuf,
-    /// Plot format: svg or png.
-    #[arg(long, default_value = "svg")]
+    /// Plot format: png (default), svg, or both.
+    #[arg(long, default_value = "png")]
     pub format: String,
 }
 
@@ -330,10 +330,10 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             x_label: "health state".into(),
             y_label: format!("HI [σ, {cal_name}; ≤{floor} drawn at {floor}]"),
             series,
-            vlines: Vec::new(),
             hlines: vec![(3.0, "3σ".into()), (6.0, "6σ".into())],
             log_y: true,
-            log_x: false,
+            x_categories: names.clone(),
+            ..Panel::default()
         });
     }
     let plot_path = args.out.join(format!("hi-per-state.{}", args.format));

@@ -26,15 +26,16 @@ pub struct Args {
     /// `masks.<format>`).
     #[arg(long)]
     pub plot: Option<PathBuf>,
-    /// Plot format: svg or png.
-    #[arg(long, default_value = "svg")]
+    /// Plot format: png (default), svg, or both.
+    #[arg(long, default_value = "png")]
     pub format: String,
-    /// Slices along the face width of the mask grid.
-    #[arg(long, default_value_t = 50)]
-    pub slices: usize,
-    /// Height cells (root → tip) of the mask grid.
-    #[arg(long, default_value_t = 40)]
-    pub heights: usize,
+    /// Slices along the face width of the mask grid (default: the config's `stiffness.slices`).
+    #[arg(long)]
+    pub slices: Option<usize>,
+    /// Height cells (root → tip) of the mask grid (default: the config's
+    /// `stiffness.mask_height_cells`).
+    #[arg(long)]
+    pub heights: Option<usize>,
 }
 
 const PRESENT: RGBColor = RGBColor(0, 114, 178);
@@ -78,13 +79,16 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         None => FaultCatalogue::embedded()?,
     };
     let (pair, config_origin) = load_pair(args.config.as_deref())?;
+    let st = super::geometry::config_stiffness(args.config.as_deref())?;
+    let slices = args.slices.unwrap_or(st.slices);
+    let heights = args.heights.unwrap_or(st.mask_height_cells);
     cat.check_pair(&pair)?;
     let mut states = Vec::new();
     let mut text = format!(
         "catalogue {} (tooth grid {} slices x {} heights, config {config_origin})\n\n{:10} {:7} {:>5} {:10} {:>9}  description\n",
         cat.origin(),
-        args.slices,
-        args.heights,
+        slices,
+        heights,
         "state",
         "member",
         "tooth",
@@ -94,11 +98,11 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     let mut panels = Vec::new();
     let mut plots = Vec::new();
     let ext = args.format.to_ascii_lowercase();
-    if args.plot.is_some() && ext != "svg" && ext != "png" {
-        anyhow::bail!("--format must be svg or png, got {:?}", args.format);
+    if args.plot.is_some() {
+        crate::plot::check_format(&ext)?;
     }
     for s in cat.states() {
-        let grid = pair.tooth_grid(s.member, args.slices, args.heights)?;
+        let grid = pair.tooth_grid(s.member, slices, heights)?;
         let mask = s.mask(&grid);
         let frac = mask.removed_fraction(&grid, pair.wheel(s.member));
         let kind = s.damage().map_or("none", |d| d.name());
@@ -146,7 +150,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     let j = json!({
         "catalogue": cat.origin(),
         "config": config_origin,
-        "grid": { "slices": args.slices, "heights": args.heights },
+        "grid": { "slices": slices, "heights": heights },
         "states": states,
         "plots": plots,
     });

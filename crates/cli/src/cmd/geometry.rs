@@ -15,16 +15,35 @@ use crate::plot::{Panel, Series, draw};
 pub struct Args {
     /// Model config (TOML with a `[gear]` section); the embedded paper rig when omitted.
     pub config: Option<PathBuf>,
-    /// Number of slices along the face width.
-    #[arg(long, default_value_t = 50)]
-    pub slices: usize,
+    /// Number of slices along the face width (default: the config's `stiffness.slices`).
+    #[arg(long)]
+    pub slices: Option<usize>,
     /// Draw the tooth profiles (involute + trochoid fillet, with the base, root, pitch and tip
     /// circles) into this folder as `tooth-profiles.<format>`.
     #[arg(long)]
     pub plot: Option<PathBuf>,
-    /// Plot format: svg or png.
-    #[arg(long, default_value = "svg")]
+    /// Plot format: png (default), svg, or both.
+    #[arg(long, default_value = "png")]
     pub format: String,
+}
+
+/// The `[stiffness]` section of `config` (or the embedded default): the slice count and the
+/// mask grid the other commands use, so `geometry` and `faults` show the same grid.
+pub fn config_stiffness(
+    config: Option<&std::path::Path>,
+) -> anyhow::Result<mesh_stiffness::StiffnessParams> {
+    let (origin, text) = match config {
+        Some(p) => (
+            p.display().to_string(),
+            gear_experiment::config::read_text(p)?,
+        ),
+        None => (
+            gear_experiment::config::DEFAULT_MODEL.0.to_string(),
+            gear_experiment::config::DEFAULT_MODEL.1.to_string(),
+        ),
+    };
+    let cfg: gear_experiment::config::ModelConfig = gear_experiment::config::parse(&origin, &text)?;
+    Ok(cfg.stiffness)
 }
 
 /// Loads the `[gear]` section of `config` (or the embedded default) and checks it.
@@ -130,15 +149,17 @@ fn profile_panels(pair: &GearPair) -> Vec<Panel> {
 /// Runs the subcommand.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     let (pair, origin) = load_pair(args.config.as_deref())?;
-    let mut j = geometry_json(&pair, args.slices)?;
+    let slices = match args.slices {
+        Some(n) => n,
+        None => config_stiffness(args.config.as_deref())?.slices,
+    };
+    let mut j = geometry_json(&pair, slices)?;
     if let Some(m) = j.as_object_mut() {
         m.insert("config".into(), json!(origin));
     }
     if let Some(dir) = &args.plot {
         let ext = args.format.to_ascii_lowercase();
-        if ext != "svg" && ext != "png" {
-            anyhow::bail!("--format must be svg or png, got {:?}", args.format);
-        }
+        crate::plot::check_format(&ext)?;
         let path = dir.join(format!("tooth-profiles.{ext}"));
         draw(&path, &profile_panels(&pair), 800, 600)?;
         if !ctx.json {
@@ -200,7 +221,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             eps.transverse, eps.overlap, eps.total
         ),
     );
-    let s = pair.slices(args.slices)?;
+    let s = pair.slices(slices)?;
     row(
         "slices",
         format!(

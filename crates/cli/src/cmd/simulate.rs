@@ -48,8 +48,8 @@ pub struct Args {
     /// Also write the channels as CSV.
     #[arg(long)]
     pub csv: bool,
-    /// Plot format: svg, png or none.
-    #[arg(long, default_value = "svg")]
+    /// Plot format: png (default), svg, both, or none.
+    #[arg(long, default_value = "png")]
     pub plot: String,
 }
 
@@ -241,7 +241,7 @@ fn plot_record(path: &Path, rec: &Record) -> anyhow::Result<()> {
         .filter(|&k| orders[k] <= max_order)
         .collect();
     let sp = Panel {
-        title: "amplitude spectrum (gear-shaft orders), gearmesh harmonics marked".into(),
+        title: "amplitude spectrum (gear-shaft orders)".into(),
         x_label: "order (gear shaft)".into(),
         y_label: "amplitude (g)".into(),
         series: vec![Series::line(
@@ -253,6 +253,7 @@ fn plot_record(path: &Path, rec: &Record) -> anyhow::Result<()> {
             .map(|h| f64::from(zg) * h as f64)
             .filter(|o| *o <= max_order)
             .collect(),
+        vline_label: "gearmesh harmonics".into(),
         log_y: true,
         ..Panel::default()
     };

@@ -43,8 +43,8 @@ pub struct Args {
     /// Output folder for tables and plots (nothing is written without it).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Plot format: svg or png.
-    #[arg(long, default_value = "svg")]
+    /// Plot format: png (default), svg, or both.
+    #[arg(long, default_value = "png")]
     pub format: String,
 }
 
@@ -62,9 +62,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     if !(8..=10_000_000).contains(&args.points) {
         bail!("--points must be in 8..=10000000, got {}", args.points);
     }
-    if !matches!(args.format.as_str(), "svg" | "png") {
-        bail!("--format must be svg or png, got {:?}", args.format);
-    }
+    crate::plot::check_format(&args.format)?;
     let loaded =
         gear_experiment::LoadedModel::load(args.config.as_deref(), args.catalogue.as_deref())?;
     let cfg = loaded.config.clone();
@@ -258,15 +256,15 @@ fn write_outputs(
     let gms = [
         Panel {
             title: "Gear mesh stiffness over one gear revolution".into(),
-            x_label: "gear rotation (deg)".into(),
-            y_label: "GMS (1e8 N/m)".into(),
+            x_label: "gear rotation, deg".into(),
+            y_label: "GMS, ×10⁸ N/m".into(),
             series: curves(false),
             ..Panel::default()
         },
         Panel {
             title: "The damaged tooth's passage (tooth 0 enters at 0°)".into(),
-            x_label: "gear rotation (deg)".into(),
-            y_label: "GMS (1e8 N/m)".into(),
+            x_label: "gear rotation, deg".into(),
+            y_label: "GMS, ×10⁸ N/m".into(),
             series: curves(true),
             ..Panel::default()
         },
@@ -280,7 +278,7 @@ fn write_outputs(
     let pair_panel = Panel {
         title: "Single tooth pair from engagement to separation".into(),
         x_label: "mesh cycles from engagement".into(),
-        y_label: "pair stiffness (1e8 N/m)".into(),
+        y_label: "pair stiffness, ×10⁸ N/m".into(),
         series: single
             .into_iter()
             .map(|(name, pts)| {

@@ -121,6 +121,15 @@ pub struct StateData {
     pub gms_curve: Vec<f64>,
     /// First SA block of the first record.
     pub first_sa: Option<Vec<f64>>,
+    /// The GMS of the same record order-tracked like the SA (the same angle frame as
+    /// `first_sa`), N/m; `None` for cases stored without it.
+    pub first_gms_sa: Option<Vec<f64>>,
+    /// Where the damaged tooth (tooth 0, whose engagement starts mesh cycle 0 of `gms_curve`)
+    /// enters in the frame of `first_sa`, as a fraction of a gear revolution in [0, 1): the
+    /// circular shift that best aligns `gms_curve` with `first_gms_sa` (least squares).
+    /// `None` without `first_gms_sa`. For the healthy state the teeth are identical, so it is
+    /// only defined to within one mesh cycle.
+    pub damaged_tooth_rev: Option<f64>,
     /// Mean amplitude spectrum of the SA blocks, orders 0..=max_order.
     pub mean_spectrum: Vec<f64>,
     /// Difference-signal RMS per block.
@@ -156,6 +165,8 @@ pub struct Group {
     pub states: Vec<StateData>,
     /// Training records and blocks behind the fit.
     pub n_train_blocks: usize,
+    /// Samples per gear revolution of the SAs.
+    pub samples_per_rev: usize,
 }
 
 /// The evaluation of a whole campaign.
@@ -241,6 +252,16 @@ pub fn evaluate(r: &Resolved, dir: &Path, out: &OutDir) -> Result<Evaluation> {
         plan: Plan::new(r),
     };
     let mut csv = csv::Writer::from_writer(out.stream("features.csv")?);
+    // The columns: every feature of every group (a lower speed has more GM harmonics in the
+    // bandwidth, so more segments), from the first healthy block of each group; a group
+    // without a column leaves it empty.
+    let mut columns = std::collections::BTreeSet::new();
+    for v in &r.variants {
+        for si in 0..r.config.campaign.speeds_rps.len() {
+            columns.extend(group_columns(&ctx, v.index, si)?);
+        }
+    }
+    let columns: Vec<String> = columns.into_iter().collect();
     let mut header_written = false;
     let mut groups = Vec::new();
     for v in &r.variants {
@@ -251,6 +272,7 @@ pub fn evaluate(r: &Resolved, dir: &Path, out: &OutDir) -> Result<Evaluation> {
                 si,
                 speed,
                 &mut csv,
+                &columns,
                 &mut header_written,
             )?);
         }
@@ -263,6 +285,77 @@ pub fn evaluate(r: &Resolved, dir: &Path, out: &OutDir) -> Result<Evaluation> {
         groups,
         calibration: "leave-one-out".into(),
     })
+}
+
+/// The feature columns of one group's CSV rows, from its first healthy block.
+fn group_columns(ctx: &Ctx<'_>, variant: usize, speed_i: usize) -> Result<Vec<String>> {
+    let r = ctx.r;
+    let v = &r.variants[variant];
+    let pair = v.model.gear.check()?;
+    let (zg, zp) = (pair.gear().teeth, pair.pinion().teeth);
+    let gear = GearRef::new("simulated", "output", "gear", zg);
+    let speed = r.config.campaign.speeds_rps[speed_i];
+    let nominal_gear_hz = speed * f64::from(zp) / f64::from(zg);
+    let Some(healthy_i) = r
+        .states
+        .iter()
+        .position(|s| s.eq_ignore_ascii_case("healthy"))
+    else {
+        return Ok(Vec::new());
+    };
+    let Some(case) = ctx.cases(variant, speed_i, healthy_i).into_iter().next() else {
+        return Ok(Vec::new());
+    };
+    let mut rec = ctx.read(&case)?;
+    rec.sa.truncate(1);
+    let blocks = features_of(
+        &rec,
+        &gear,
+        v.model.simulation.sample_rate_hz,
+        nominal_gear_hz,
+    )?;
+    Ok(blocks
+        .first()
+        .map(|(_, _, f)| {
+            f.to_map()
+                .into_keys()
+                .filter(|k| !k.starts_with("seg") || k.ends_with(".rms"))
+                .collect()
+        })
+        .unwrap_or_default())
+}
+
+/// The circular shift, as a fraction of a revolution in [0, 1), at which `reference` (one
+/// revolution, any length) best matches `signal` (one revolution, any length) in the least
+/// squares sense: both are resampled to `signal`'s length and compared after removing their
+/// means. `None` when either is empty.
+pub fn align_rev(reference: &[f64], signal: &[f64]) -> Option<f64> {
+    let n = signal.len();
+    if n == 0 || reference.is_empty() {
+        return None;
+    }
+    let m = reference.len();
+    let rs: Vec<f64> = (0..n)
+        .map(|i| {
+            let x = i as f64 * m as f64 / n as f64;
+            let i0 = x.floor() as usize % m;
+            let fr = x - x.floor();
+            reference[i0] * (1.0 - fr) + reference[(i0 + 1) % m] * fr
+        })
+        .collect();
+    let mr = rs.iter().sum::<f64>() / n as f64;
+    let ms = signal.iter().sum::<f64>() / n as f64;
+    // Maximising the cross-correlation minimises the squared difference of equal-energy curves.
+    let mut best = (f64::NEG_INFINITY, 0usize);
+    for shift in 0..n {
+        let c: f64 = (0..n)
+            .map(|i| (rs[i] - mr) * (signal[(i + shift) % n] - ms))
+            .sum();
+        if c > best.0 {
+            best = (c, shift);
+        }
+    }
+    Some(best.1 as f64 / n as f64)
 }
 
 fn csv_err(e: csv::Error) -> Error {
@@ -278,6 +371,7 @@ fn evaluate_group(
     speed_i: usize,
     speed: f64,
     csv: &mut csv::Writer<crate::write::AtomicFile>,
+    columns: &[String],
     header_written: &mut bool,
 ) -> Result<Group> {
     let r = ctx.r;
@@ -307,9 +401,11 @@ fn evaluate_group(
     // Pass 1: the healthy records, split by record, fitted.
     let mut healthy: Vec<Block> = Vec::new();
     let mut max_order = usize::MAX;
+    let mut samples_per_rev = 0usize;
     for case in ctx.cases(variant, speed_i, healthy_i) {
         let rec = ctx.read(&case)?;
         max_order = max_order.min(rec.samples_per_rev / 2);
+        samples_per_rev = rec.samples_per_rev;
         healthy.extend(features_of(&rec, &gear, fs, nominal_gear_hz)?);
     }
     let groups_of: Vec<String> = healthy.iter().map(|x| format!("r{}", x.0)).collect();
@@ -365,6 +461,8 @@ fn evaluate_group(
             state: state.clone(),
             gms_curve: curve,
             first_sa: None,
+            first_gms_sa: None,
+            damaged_tooth_rev: None,
             mean_spectrum: vec![0.0; fig_max + 1],
             diff_rms: Vec::new(),
             diff_kurtosis: Vec::new(),
@@ -378,6 +476,10 @@ fn evaluate_group(
             let rec = ctx.read(&case)?;
             if data.first_sa.is_none() {
                 data.first_sa = rec.sa.first().cloned();
+                if !rec.gms_sa_n_per_m.is_empty() {
+                    data.damaged_tooth_rev = align_rev(&data.gms_curve, &rec.gms_sa_n_per_m);
+                    data.first_gms_sa = Some(rec.gms_sa_n_per_m.clone());
+                }
             }
             for sa in &rec.sa {
                 if let Ok(s) = order_tracking::OrderSpectrum::of(sa) {
@@ -399,11 +501,7 @@ fn evaluate_group(
                         "record".into(),
                         "block".into(),
                     ];
-                    h.extend(
-                        map.keys()
-                            .filter(|k| !k.starts_with("seg") || k.ends_with(".rms"))
-                            .cloned(),
-                    );
+                    h.extend(columns.iter().cloned());
                     csv.write_record(&h).map_err(csv_err)?;
                     *header_written = true;
                 }
@@ -416,9 +514,9 @@ fn evaluate_group(
                     b.to_string(),
                 ];
                 row.extend(
-                    map.iter()
-                        .filter(|(k, _)| !k.starts_with("seg") || k.ends_with(".rms"))
-                        .map(|(_, v)| format!("{v}")),
+                    columns
+                        .iter()
+                        .map(|k| map.get(k).map_or(String::new(), |v| format!("{v}"))),
                 );
                 csv.write_record(&row).map_err(csv_err)?;
                 all_rms.push(f.get("diff.rms").unwrap_or(f64::NAN));
@@ -499,6 +597,7 @@ fn evaluate_group(
         rows,
         states,
         n_train_blocks: train.len(),
+        samples_per_rev,
     })
 }
 
@@ -562,6 +661,18 @@ pub fn write_tables(out: &OutDir, ev: &Evaluation) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn align_rev_recovers_a_constructed_shift() {
+        // Reference: a curve with one dip; the signal is the same dip shifted by 0.3 rev.
+        let n = 400;
+        let dip = |x: f64| if x.rem_euclid(1.0) < 0.05 { -1.0 } else { 0.0 };
+        let reference: Vec<f64> = (0..160).map(|i| dip(i as f64 / 160.0)).collect();
+        let signal: Vec<f64> = (0..n).map(|i| dip(i as f64 / n as f64 - 0.3)).collect();
+        let s = align_rev(&reference, &signal).unwrap_or(f64::NAN);
+        assert!((s - 0.3).abs() < 2.0 / n as f64, "shift {s}");
+        assert_eq!(align_rev(&[], &signal), None);
+    }
 
     #[test]
     fn sorted_auc_equals_the_pairwise_mann_whitney_statistic() {

@@ -5,6 +5,7 @@
 //! already on disk; when every case is present, [`evaluate::evaluate`] fits both health
 //! indicators on the healthy training records and scores every state, streaming.
 
+pub mod claims;
 pub mod config;
 pub mod evaluate;
 pub mod plan;

@@ -109,6 +109,19 @@ pub fn compute_case(r: &Resolved, scenarios: &[Scenario], case: &Case) -> Result
         c.revs_per_block,
     )?;
     let mesh = sc.mesh(&case.state)?;
+    // The GMS in the SA's angle frame (record 0 of each state): the same order tracking on the
+    // record's stiffness channel, in units of 1e8 N/m while tracked (the reader bounds samples).
+    let gms_sa_n_per_m = if case.record == 0 {
+        let mut g = rec.clone();
+        g.vertical_g = rec.gms_n_per_m.iter().map(|k| k / 1e8).collect();
+        crate::signal::analyze_record(&g, PathBuf::from(case.key()), "vertical", c.revs_per_block)
+            .ok()
+            .and_then(|a| a.blocks.into_iter().next())
+            .map(|b| b.sa.iter().map(|k| k * 1e8).collect())
+            .unwrap_or_default()
+    } else {
+        Vec::new()
+    };
     Ok(CaseResult {
         format: CASE_FORMAT.to_string(),
         version: CASE_VERSION,
@@ -128,6 +141,7 @@ pub fn compute_case(r: &Resolved, scenarios: &[Scenario], case: &Case) -> Result
         realtime_factor: rec.duration_s() / simulate_wall_s.max(1e-9),
         sa_checksum: String::new(),
         record_files: Vec::new(),
+        gms_sa_n_per_m,
         sa: a.blocks.into_iter().map(|b| b.sa).collect(),
     })
 }

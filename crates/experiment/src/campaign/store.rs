@@ -63,6 +63,12 @@ pub struct CaseResult {
     /// Files of the kept record (`keep_records = true`), relative to the campaign folder.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub record_files: Vec<String>,
+    /// The record's own mesh stiffness, order-tracked exactly like the vibration (same pulses,
+    /// same resampling, first block), N/m: the GMS in the SA's angle frame, so a figure can put
+    /// the damaged tooth's passage and its vibration on one angle axis. Kept for record 0 of
+    /// each state only; empty in cases stored before it existed.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub gms_sa_n_per_m: Vec<f64>,
     /// The SAs (not serialised; read from the `.npy` beside the JSON).
     #[serde(skip)]
     pub sa: Vec<Vec<f64>>,
