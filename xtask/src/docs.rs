@@ -3,7 +3,7 @@
 //! `configs/`), and checks what the text promises of their output.
 //!
 //! Skipped, each with a printed line: `cargo …` commands (the build and the CI gate themselves),
-//! and commands reading `../shared/data/phm09` (the real PHM09 files are not in the repository).
+//! and commands reading the PHM09 recordings under `phm09/` (not in the repository).
 //! The default campaign (`… experiment` without a CONFIG) runs with a reduced campaign of the
 //! same states and speeds — 4 healthy and 1 faulty record of 0.5 s per state and speed instead
 //! of 40 + 8 of 1 s — so the check takes seconds, not minutes.
@@ -136,11 +136,9 @@ fn check_promises(args: &[String], dir: &Path, stdout: &str) -> Result<(), Strin
                 }
             }
         }
-        Some("geometry") => {
-            // The docs: contact ratios and the slice count of the config (60 in the paper rig).
-            if !stdout.contains("contact ratio") || !stdout.contains("60 of") {
-                return Err("geometry does not print the contact ratios and 60 slices".into());
-            }
+        // The docs: contact ratios and the slice count of the config (60 in the paper rig).
+        Some("geometry") if !stdout.contains("contact ratio") || !stdout.contains("60 of") => {
+            return Err("geometry does not print the contact ratios and 60 slices".into());
         }
         Some("stiffness") => {
             let out = out_of("--out").ok_or("stiffness without --out")?;
@@ -178,8 +176,12 @@ pub fn run() -> Result<(), String> {
         let text = std::fs::read_to_string(root().join(doc)).map_err(|e| format!("{doc}: {e}"))?;
         for cmd in commands(&text) {
             let words: Vec<String> = cmd.split_whitespace().map(str::to_string).collect();
-            if cmd.contains("../shared") {
-                println!("docs: skip (needs ../shared/data/phm09): {cmd}");
+            let phm09 = words.iter().any(|w| {
+                w.split(['=', ','])
+                    .any(|p| p.starts_with("phm09/") || p.starts_with("../shared"))
+            });
+            if phm09 {
+                println!("docs: skip (needs the PHM09 recordings in phm09/): {cmd}");
                 skipped += 1;
                 continue;
             }

@@ -29,7 +29,7 @@ fn tmp(name: &str) -> PathBuf {
 
 #[test]
 fn modes_of_the_spur_rig_match_the_spec_list() {
-    // Reference: SPEC.md §4, the nine lowest natural frequencies of the source group's spur
+    // Reference: docs/model.md, reference values, the nine lowest natural frequencies of the source group's spur
     // model (104 … 8747 Hz), here with the potential-energy mean mesh stiffness.
     let cfg = repo("configs/spur-18-35.toml");
     let (ok, v) = gearlab(&["modes", cfg.to_str().unwrap(), "--json"]);

@@ -11,7 +11,7 @@
 //! ([`drive`]), and the simulated sensor record (accelerations, tachometer, metadata;
 //! [`record`]).
 //!
-//! The model (SPEC.md §4; Dadon et al. 2018, Cohen et al. 2024): M ü + C u̇ + K(θ) u = F_ex with
+//! The model (docs/model.md, reference values; Dadon et al. 2018, Cohen et al. 2024): M ü + C u̇ + K(θ) u = F_ex with
 //! u = [x_g, y_g, x_p, y_p, θ_g, θ_p, θ_brake, z_g, z_p, φ_g, φ_p, ψ_g, ψ_p]. The mesh enters slice
 //! by slice through the [`mesh_stiffness::MeshModel`] seam: slice j at axial position z_j has
 //! the mesh vector v_j = v_0 + z_j w and adds the unilateral force k_j max(v_jᵀ u − e_j, 0) along

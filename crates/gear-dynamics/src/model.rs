@@ -1,7 +1,7 @@
 //! Assembly of the 13-DOF model: mass, constant stiffness, the mesh vectors `v_0` and `w`, the
 //! cycle-averaged system, its modes and the modal damping matrix.
 //!
-//! Coordinates (SPEC.md §4): `u = [x_g, y_g, x_p, y_p, θ_g, θ_p, θ_brake, z_g, z_p, φ_g, φ_p,
+//! Coordinates (docs/model.md, reference values): `u = [x_g, y_g, x_p, y_p, θ_g, θ_p, θ_brake, z_g, z_p, φ_g, φ_p,
 //! ψ_g, ψ_p]`. x is horizontal, y vertical, z axial. Rotations θ are positive in each wheel's
 //! direction of rotation (so the rigid kinematics is r_bp θ_p = r_bg θ_g). The tilts are about
 //! the transverse axes of the line-of-action frame: φ about the in-plane axis perpendicular to
@@ -16,7 +16,7 @@
 //! - tilts φ: lever z_j on the transverse component (w: ∓ cos β_b),
 //! - tilts ψ: pitch radius as the lever of the axial component (−r sin β_b).
 //!
-//! (Cohen et al. 2024 and Dadon et al. 2018 as summarised in SPEC.md §4.)
+//! (Cohen et al. 2024 and Dadon et al. 2018 as summarised in docs/model.md.)
 
 use mesh_stiffness::{MeshModel, MeshMoments, SliceContact};
 use serde::Serialize;
@@ -203,7 +203,7 @@ pub struct Bodies {
 }
 
 impl Bodies {
-    /// Solid steel cylinders of the pitch radius R and face width b (bore ignored, SPEC.md §4):
+    /// Solid steel cylinders of the pitch radius R and face width b (bore ignored, docs/model.md, reference values):
     /// m = ρ π R² b, J = ½ m R², tilt inertia m (3R² + b²)/12; overrides from `params`.
     pub fn new(params: &DynamicsParams, geom: &PairGeometry) -> Self {
         let b = geom.face_width_m;

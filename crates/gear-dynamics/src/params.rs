@@ -1,7 +1,7 @@
 //! Parameters: the `[dynamics]` (bodies, bearings, shafts, damping) and `[simulation]` (run,
 //! sampling, sensors, solver) sections of a model config. SI units, units in the key names.
 //!
-//! Defaults follow SPEC.md §4 (the source group's validated model, Dadon et al. 2018; Cohen
+//! Defaults follow docs/model.md, reference values (the source group's validated model, Dadon et al. 2018; Cohen
 //! et al. 2024): bearings 1.9e8 N/m, tilt 1e8 N·m/rad, steel shafts of radius 10 mm and lengths
 //! 200 mm (input) / 600 mm (output), brake inertia 4.5e-3 kg·m², modal damping ζ = 0.05, gear
 //! bodies as solid steel cylinders of the pitch radius.

@@ -11,7 +11,7 @@
 //! shaft spring), so applying C to the full velocity would brake the nominal rotation.
 //!
 //! The mesh position is the nominal one, s = z_p φ_m(t) / 2π, so that the stiffness
-//! discontinuities are known times. Mesh force (SPEC.md §4): with d_0 = v_0ᵀ ũ and d_1 = wᵀ ũ,
+//! discontinuities are known times. Mesh force (docs/model.md, reference values): with d_0 = v_0ᵀ ũ and d_1 = wᵀ ũ,
 //! f_j = k_j max(d_0 + z_j d_1 − e_j, 0), F = (Σ f_j) v_0 + (Σ f_j z_j) w.
 
 use std::cell::{Cell, RefCell};

@@ -4,17 +4,17 @@
 use gear_dynamics::{DynError, DynamicsParams, Model, PairGeometry};
 use mesh_stiffness::ConstantMesh;
 
-/// The spur 18/35 rig of SPEC.md §4 (m 3 mm, b 30 mm, α 20°).
+/// The spur 18/35 rig of docs/model.md, reference values (m 3 mm, b 30 mm, α 20°).
 fn spur() -> PairGeometry {
     PairGeometry::standard(18, 35, 3e-3, 20f64.to_radians(), 0.0, 0.03).unwrap()
 }
 
 #[test]
 fn spur_rig_nine_lowest_frequencies_match_spec_list() {
-    // Reference: SPEC.md §4, the 13 natural frequencies of the source group's spur model
+    // Reference: docs/model.md, reference values, the 13 natural frequencies of the source group's spur model
     // (Dadon et al. 2018): the nine lowest are 104, 418, 1471, 1537, 1537, 2540, 2989, 2989,
     // 8747 Hz. Mean mesh stiffness: the middle of the published potential-energy range for this
-    // pair, 4.4e8–4.8e8 N/m (SPEC.md §3).
+    // pair, 4.4e8–4.8e8 N/m (docs/model.md, reference values).
     let reference = [
         104.0, 418.0, 1471.0, 1537.0, 1537.0, 2540.0, 2989.0, 2989.0, 8747.0,
     ];
@@ -42,7 +42,7 @@ fn spur_rig_nine_lowest_frequencies_match_spec_list() {
 #[test]
 fn tilt_modes_match_tilt_stiffness_over_solid_cylinder_inertia() {
     // Reference: a single-DOF tilt oscillator f = √(k_tilt / I) / 2π with the solid-cylinder
-    // tilt inertia I = m (3R² + b²) / 12, m = ρ π R² b (SPEC.md §4). With a spur pair and the
+    // tilt inertia I = m (3R² + b²) / 12, m = ρ π R² b (docs/model.md, reference values). With a spur pair and the
     // mesh at the face centre, the tilts are decoupled from the mesh.
     let p = DynamicsParams::default();
     let g = spur();
@@ -75,7 +75,7 @@ fn tilt_modes_match_tilt_stiffness_over_solid_cylinder_inertia() {
 
 #[test]
 fn body_properties_match_spec_values() {
-    // Reference: SPEC.md §4 for the 18/35, m 3, b 30 pair: 0.539 / 2.037 kg,
+    // Reference: docs/model.md, reference values for the 18/35, m 3, b 30 pair: 0.539 / 2.037 kg,
     // 1.96e-4 / 2.81e-3 kg·m²; shafts 6.34e3 and 2.11e3 N·m/rad.
     let m = Model::new(
         &DynamicsParams::default(),

@@ -1,4 +1,4 @@
-//! The real-data check on the PHM09 helical subset (`../shared/data/phm09`): fit on helical1
+//! The real-data check on the PHM09 helical subset (not in the repository): fit on helical1
 //! (healthy), score helical2 (chipped 24-tooth gear on the idler shaft), per speed and channel,
 //! with a file-level split. Prints both HIs' AUC and median σ. Skips when the data are absent.
 //!

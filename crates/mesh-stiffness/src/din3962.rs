@@ -1,7 +1,7 @@
 //! Profile errors by DIN 3962 quality grade, one realisation per tooth from a seed.
 //!
 //! Along the normalised roll path ŝ ∈ [0, 1] (root of the active flank → tip) of each tooth
-//! (SPEC.md §3, after the source group's model):
+//! (docs/model.md, reference values, after the source group's model):
 //! e(ŝ) = f_Hα ŝ + ½ f_fα sin(2π n ŝ + φ) + U(0, c),
 //! n = 2.5 waves (+1 when z ≥ 20), φ uniform in [0, 2π), and a tooth-to-tooth scatter of about
 //! 10 % (standard deviation) on f_Hα and f_fα. A positive error is a gap (material missing).
@@ -11,15 +11,15 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::error::{Result, StiffnessError};
 
-/// DIN 3962 profile slope deviation f_Hα by grade 1..=12, µm (SPEC.md §3 table).
+/// DIN 3962 profile slope deviation f_Hα by grade 1..=12, µm (docs/model.md reference values).
 pub const F_H_ALPHA_UM: [f64; 12] = [
     1.0, 1.5, 2.0, 3.0, 4.5, 6.0, 9.0, 12.0, 18.0, 28.0, 45.0, 71.0,
 ];
-/// DIN 3962 profile form deviation f_fα by grade 1..=12, µm (SPEC.md §3 table).
+/// DIN 3962 profile form deviation f_fα by grade 1..=12, µm (docs/model.md reference values).
 pub const F_F_ALPHA_UM: [f64; 12] = [
     1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 11.0, 16.0, 22.0, 36.0, 56.0, 90.0,
 ];
-/// Roughness-like random part c by grade 1..=12, µm (SPEC.md §3 table: [2 … 230] / 100).
+/// Roughness-like random part c by grade 1..=12, µm (docs/model.md reference values: [2 … 230] / 100).
 pub const C_UM: [f64; 12] = [
     0.02, 0.04, 0.06, 0.08, 0.10, 0.20, 0.30, 0.40, 0.60, 1.00, 1.50, 2.30,
 ];
@@ -130,7 +130,7 @@ impl ProfileErrors {
                 form_m: tol.f_f_alpha_m * scatter(rng),
                 phase_rad: rng.random_range(0.0..std::f64::consts::TAU),
             };
-            // The random part U(0, c) (SPEC.md §3) is drawn at ROUGHNESS_KNOTS equally spaced ŝ
+            // The random part U(0, c) (docs/model.md, reference values) is drawn at ROUGHNESS_KNOTS equally spaced ŝ
             // and joined by a C¹ cubic, so that it has a fixed correlation length: drawn per
             // tabulation point it would be white noise whose spectrum grows with `points`
             // (a numerical knob) and reaches far above any gearmesh harmonic of interest.

@@ -121,7 +121,7 @@ mod tests {
 
     #[test]
     fn spur_18_35_matches_spec_iso_value() {
-        // SPEC.md §3: ISO gives 5.4e8 N/m for the spur 18/35, m 3, b 30 pair, ε_α = 1.61.
+        // docs/model.md, reference values: ISO gives 5.4e8 N/m for the spur 18/35, m 3, b 30 pair, ε_α = 1.61.
         let e = method_b(&IsoInput {
             teeth_pinion: 18,
             teeth_gear: 35,

@@ -3,7 +3,7 @@
 //! ## Kinematics
 //! The transverse path of contact runs from A (engagement) to E (separation), of length
 //! g_α = ε_α p_bt. Tooth pair n (pinion tooth n mod z_p with gear tooth n mod z_g) touches in
-//! slice j, whose contact lags by λ_j = (z_j + b/2) tan β_b / p_bt mesh cycles (SPEC.md §2),
+//! slice j, whose contact lags by λ_j = (z_j + b/2) tan β_b / p_bt mesh cycles (docs/model.md, reference values),
 //! at the roll position u = s − n − λ_j ∈ [0, ε_α] (mesh cycles since that slice engaged), i.e.
 //! at l = l_A + u p_bt from T1. Only slices with u on the active path count. A pair is therefore
 //! in contact for ε_γ = ε_α + ε_β cycles, and one gear revolution is z_g cycles in which a given

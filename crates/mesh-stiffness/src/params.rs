@@ -21,7 +21,7 @@ pub enum SliceModelKind {
 pub enum ErrorCoupling {
     /// One mesh displacement excitation: the stiffness-weighted mean error of all slices in
     /// contact, `ē = Σ k_j e_j / Σ k_j`, given to every slice (the source group's formulation,
-    /// SPEC.md §3, issue 3). Errors then modulate the mesh as a whole, without concentrating the
+    /// docs/model.md, issue 3). Errors then modulate the mesh as a whole, without concentrating the
     /// load on the slices with the smallest gap.
     #[default]
     Equivalent,

@@ -8,7 +8,7 @@
 //!   2011, Mech. Mach. Theory 46, "Analytical mesh stiffness calculation of a spur gear pair
 //!   with tooth profile modification").
 //! - the fillet-foundation deflection of Sainsot, Velex & Duverger 2004 (J. Mech. Des. 126) with
-//!   the polynomial coefficients of SPEC.md §3;
+//!   the polynomial coefficients of docs/model.md, reference values;
 //! - the Hertzian contact stiffness k_h = π E L / (4 (1 − ν²)) (Yang & Sun 1985).
 //!
 //! Conventions (tooth-centred frame, x along the tooth centreline from the gear centre): the
@@ -22,7 +22,7 @@ use crate::quad::Composite;
 use crate::slice::SliceStiffness;
 
 /// Sainsot et al. 2004 fillet-foundation coefficients (A, B, C, D, E, F) for L*, M*, P*, Q*
-/// (SPEC.md §3).
+/// (docs/model.md, reference values).
 const SAINSOT: [[f64; 6]; 4] = [
     [-5.574e-5, -1.9986e-3, -2.3015e-4, 4.7702e-3, 0.0271, 6.8045],
     [60.111e-5, 28.100e-3, -83.431e-4, -9.9256e-3, 0.1624, 0.9086],
@@ -382,7 +382,7 @@ impl LineOfAction {
 }
 
 /// The potential-energy stiffness of one tooth pair per unit face width along the path of
-/// contact: 1/k = 1/k_h + Σ over both teeth (1/k_b + 1/k_s + 1/k_a + 1/k_f) (SPEC.md §3).
+/// contact: 1/k = 1/k_h + Σ over both teeth (1/k_b + 1/k_s + 1/k_a + 1/k_f) (docs/model.md, reference values).
 #[derive(Debug, Clone)]
 pub struct PemPairStiffness {
     pinion: ToothSection,
@@ -500,7 +500,7 @@ mod tests {
 
     #[test]
     fn radial_flank_integrals_match_brute_force_sums() {
-        // Reference: the SPEC.md §3 integrals summed by a brute-force midpoint rule for a tooth
+        // Reference: the potential-energy integrals of docs/model.md summed by a brute-force midpoint rule for a tooth
         // that is all radial flank (r_b = r_a, the Chen & Shao part), loaded at its tip.
         let s = ToothSection {
             teeth: 18,

@@ -1,5 +1,5 @@
 //! The profile-error coupling: the default gives every slice in contact the stiffness-weighted
-//! mean error (the mesh displacement excitation of issue 3 / SPEC.md §3); `per_slice` keeps
+//! mean error (the mesh displacement excitation of issue 3; docs/model.md); `per_slice` keeps
 //! each slice's own separation.
 
 use gear_geom::GearPairParams;

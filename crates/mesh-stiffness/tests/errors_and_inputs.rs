@@ -49,7 +49,7 @@ fn fit(e: &[f64], n: f64) -> [f64; 4] {
 
 #[test]
 fn profile_error_amplitudes_match_the_din_3962_table() {
-    // Reference: SPEC.md §3's DIN 3962 table. For each grade, fit slope and waviness per tooth
+    // Reference: docs/model.md's (reference values) DIN 3962 table. For each grade, fit slope and waviness per tooth
     // over many teeth: mean slope ≈ f_Hα, mean waviness peak-to-peak ≈ f_fα, their scatter
     // ≈ 10 %, the uniform residual within [0, c) (mean c/2, std c/√12).
     for (grade, fha, ffa, c) in [

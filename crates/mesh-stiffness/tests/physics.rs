@@ -13,7 +13,7 @@ use mesh_stiffness::{
 
 #[test]
 fn helical_rig_mean_gms_within_25_percent_of_iso_6336() {
-    // Reference: ISO 6336-1 method B c_γα·b from SPEC.md §3, computed in the test.
+    // Reference: ISO 6336-1 method B c_γα·b from docs/model.md (reference values), computed in the test.
     let pair = config_pair("paper-helical.toml");
     let m = TabulatedMesh::healthy(&pair, &ideal()).unwrap();
     let (_, _, mean) = stats(&sample(&m, 1, 2000));
@@ -29,7 +29,7 @@ fn helical_rig_mean_gms_within_25_percent_of_iso_6336() {
 #[test]
 fn spur_rig_mean_gms_within_25_percent_of_iso_and_in_published_pem_range() {
     // References: ISO 6336-1 method B (computed here) and the published potential-energy range
-    // 4.4e8–4.8e8 N/m for this pair (SPEC.md §3).
+    // 4.4e8–4.8e8 N/m for this pair (docs/model.md, reference values).
     let pair = config_pair("spur-18-35.toml");
     let m = TabulatedMesh::healthy(&pair, &ideal()).unwrap();
     let (_, _, mean) = stats(&sample(&m, 1, 2000));
@@ -312,7 +312,7 @@ fn load_centre_moves_away_from_a_chipped_end_face() {
 
 #[test]
 fn helical_mesh_equals_the_brute_force_slice_sum() {
-    // Reference: SPEC.md §3 K(s) = Σ_pairs Σ_slices Δb k_pw(l_A + (s − n − λ_j) p_bt), evaluated
+    // Reference: docs/model.md K(s) = Σ_pairs Σ_slices Δb k_pw(l_A + (s − n − λ_j) p_bt), evaluated
     // here directly from the per-width model (no table), λ_j = (z_j + b/2) tan β_b / p_bt, with
     // each slice weighted by the smoothstep 3x² − 2x³ of the share x of its lag band
     // [u − δ/2, u + δ/2] (δ = Δb tan β_b / p_bt) that lies on the path [0, ε_α] (the contact

@@ -4,7 +4,7 @@
 //! on a shaft sweeping from 20 to 30 rev/s, a local tooth fault (a short burst once per
 //! revolution), broadband noise and a raw 1-per-rev tachometer. With arguments,
 //! `… --example analyze -- RIG.toml FILE [SHAFT]` analyses a real file instead, e.g.
-//! `configs/phm09-helical.toml ../shared/data/phm09/helical2_30hz_High_1.zip idler`.
+//! `configs/phm09-helical.toml phm09/helical2_30hz_High_1.zip idler` (PHM09 challenge data).
 
 use std::f64::consts::PI;
 use std::path::PathBuf;

@@ -1,6 +1,6 @@
 //! Regular, residual and difference signals of a synchronous average, and order-band filtering.
 //!
-//! Definitions (the source group's, after Stewart 1977 and McFadden 1987; SPEC.md §5), for the
+//! Definitions (the source group's, after Stewart 1977 and McFadden 1987; docs/detector.md), for the
 //! synchronous average of one shaft carrying gears with `z_1, z_2, …` teeth:
 //! - *regular*: the shaft orders `1..=shaft_orders` plus every gearmesh harmonic `i·z` and its
 //!   `±1 … ±sidebands` shaft-order sidebands;

@@ -1,7 +1,7 @@
-//! Checks on the real PHM Society 2009 gearbox recordings (`../shared/data/phm09/`). Skipped,
-//! with a printed reason, when the shared data are absent.
+//! Checks on the real PHM Society 2009 gearbox recordings (not in the repository; the data
+//! folder is looked up beside the checkout). Skipped, with a printed reason, when absent.
 //!
-//! Reference values: `../shared/data/phm09/README.md` (29.9 Hz measured for the nominal 30 Hz
+//! Reference values: docs/model.md, reference values (29.9 Hz measured for the nominal 30 Hz
 //! input speed; input pinion 16 teeth, idler gears 48 and 24 teeth, 10 pulses per revolution).
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may unwrap

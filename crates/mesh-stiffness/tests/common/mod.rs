@@ -35,7 +35,7 @@ pub fn stats(v: &[f64]) -> (f64, f64, f64) {
     (mn, mx, v.iter().sum::<f64>() / v.len() as f64)
 }
 
-/// ISO 6336-1 method B mean mesh stiffness c_γα · b, N/m, computed here from SPEC.md §3's
+/// ISO 6336-1 method B mean mesh stiffness c_γα · b, N/m, computed here from docs/model.md's (reference values)
 /// formulas independently of the crate (C_M = 0.8, C_R = 1, h_fP/m_n = 1.25, α_n = 20°).
 pub fn iso_reference(pair: &GearPair) -> f64 {
     let c = [
