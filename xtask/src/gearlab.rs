@@ -7,9 +7,25 @@ use serde_json::Value;
 
 use crate::{cargo, root};
 
-/// Builds `gearlab` in the dev profile (the one `cargo test` uses, so nothing is built twice)
-/// and returns the path of the executable, as cargo reports it.
+/// The `gearlab` executable of the test build: `cargo test --workspace --no-run` resolves
+/// features exactly as the `cargo test --workspace` step of `ci` does (dev-dependencies
+/// included), so after that step nothing is compiled again; a plain `cargo build -p gearlab`
+/// unifies features differently and rebuilt ~34 crates. Falls back to `cargo build -p gearlab`
+/// when the test build does not report the binary.
 pub fn build() -> Result<PathBuf, String> {
+    eprintln!(
+        "== xtask: cargo test --workspace --no-run (the gearlab binary of the test build) =="
+    );
+    let out = cargo()
+        .args(["test", "--workspace", "--no-run", "--message-format=json"])
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .map_err(|e| format!("cargo test --no-run: cannot start: {e}"))?;
+    if out.status.success()
+        && let Some(exe) = bin_artifact(&String::from_utf8_lossy(&out.stdout))
+    {
+        return Ok(exe);
+    }
     eprintln!("== xtask: cargo build -p gearlab ==");
     let out = cargo()
         .args(["build", "-p", "gearlab", "--message-format=json"])
@@ -19,17 +35,8 @@ pub fn build() -> Result<PathBuf, String> {
     if !out.status.success() {
         return Err(format!("cargo build -p gearlab failed ({})", out.status));
     }
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    for line in stdout.lines() {
-        let Ok(msg) = serde_json::from_str::<Value>(line) else {
-            continue;
-        };
-        if msg["reason"] == "compiler-artifact"
-            && msg["target"]["name"] == "gearlab"
-            && let Some(exe) = msg["executable"].as_str()
-        {
-            return Ok(PathBuf::from(exe));
-        }
+    if let Some(exe) = bin_artifact(&String::from_utf8_lossy(&out.stdout)) {
+        return Ok(exe);
     }
     // Fall back to the usual place.
     let dir = std::env::var_os("CARGO_TARGET_DIR")
@@ -46,6 +53,18 @@ pub fn build() -> Result<PathBuf, String> {
             exe.display()
         ))
     }
+}
+
+/// The `gearlab` binary (not its unit-test harness) among cargo's JSON messages.
+fn bin_artifact(stdout: &str) -> Option<PathBuf> {
+    stdout.lines().find_map(|line| {
+        let msg = serde_json::from_str::<Value>(line).ok()?;
+        (msg["reason"] == "compiler-artifact"
+            && msg["target"]["name"] == "gearlab"
+            && msg["profile"]["test"] == false)
+            .then(|| msg["executable"].as_str().map(PathBuf::from))
+            .flatten()
+    })
 }
 
 /// The subcommands this `gearlab` binary has (from `gearlab help`).

@@ -133,6 +133,35 @@ fn tidy_task() -> Result<(), String> {
     }
 }
 
+/// The real-data tests that read the PHM09 recordings (not in the repository) return early
+/// when the folder is absent; cargo hides their skip lines, so the count is printed here.
+fn phm09_skips() {
+    let data = root().join("../shared/data/phm09");
+    if data.is_dir() {
+        println!("phm09: recordings found, the real-data tests ran");
+        return;
+    }
+    let files = [
+        "crates/order-tracking/tests/phm09.rs",
+        "crates/health-indicator/tests/phm09.rs",
+        "crates/cli/tests/analyze.rs",
+    ];
+    let mut n = 0;
+    for f in files {
+        let text = std::fs::read_to_string(root().join(f)).unwrap_or_default();
+        // Every test of the phm09 files, and the one `real_phm09_*` test of the cli.
+        n += if f.ends_with("phm09.rs") {
+            text.matches("#[test]").count()
+        } else {
+            text.matches("fn real_phm09").count()
+        };
+    }
+    println!(
+        "phm09: SKIPPED {n} real-data test(s): {} not found (they pass without checking anything)",
+        data.display()
+    );
+}
+
 fn ci() -> Result<(), String> {
     run(
         "cargo fmt --check",
@@ -150,6 +179,7 @@ fn ci() -> Result<(), String> {
         ]),
     )?;
     run("cargo test", cargo().args(["test", "--workspace"]))?;
+    phm09_skips();
     eprintln!("\n== xtask: docs ==");
     docs::run()?;
     if regress::has_goldens() {
