@@ -35,8 +35,19 @@ pub fn commands(text: &str) -> Vec<String> {
     let mut out = Vec::new();
     let mut in_block = false;
     let mut cur = String::new();
+    let mut heredoc: Option<String> = None;
     for line in text.lines() {
         let t = line.trim();
+        // A here-document's body is data, not commands; the command that opens it is kept.
+        if let Some(end) = &heredoc {
+            if t == end {
+                heredoc = None;
+            }
+            continue;
+        }
+        if in_block && let Some(i) = t.find("<<") {
+            heredoc = Some(t[i + 2..].trim().trim_matches(['\'', '"']).to_string());
+        }
         if t.starts_with("```") {
             in_block = !in_block && t == "```sh";
             continue;
@@ -180,6 +191,10 @@ pub fn run() -> Result<(), String> {
                 w.split(['=', ','])
                     .any(|p| p.starts_with("phm09/") || p.starts_with("../shared"))
             });
+            // A manifest lists PHM09 recordings too (the tutorial's `train.csv`/`test.csv`).
+            let phm09 = phm09
+                || words.iter().any(|w| w == "--manifest")
+                || (words.first().map(String::as_str) == Some("cat") && cmd.contains(".csv"));
             if phm09 {
                 println!("docs: skip (needs the PHM09 recordings in phm09/): {cmd}");
                 skipped += 1;
@@ -249,7 +264,10 @@ mod tests {
     #[test]
     fn commands_join_continuations_and_drop_comments() {
         // Reference: a hand-written block and the commands a reader would type.
-        let t = "x\n```sh\ngearlab a --b \\\n    c   # note\n# only a comment\ncp x y\n```\n```toml\nk = 1\n```\n";
-        assert_eq!(commands(t), vec!["gearlab a --b c", "cp x y"]);
+        let t = "x\n```sh\ngearlab a --b \\\n    c   # note\n# only a comment\ncp x y\ncat > m.csv <<CSV\npath\nf.zip\nCSV\n```\n```toml\nk = 1\n```\n";
+        assert_eq!(
+            commands(t),
+            vec!["gearlab a --b c", "cp x y", "cat > m.csv <<CSV"]
+        );
     }
 }

@@ -282,19 +282,10 @@ pub fn evaluate(r: &Resolved, dir: &Path, out: &OutDir) -> Result<Evaluation> {
         plan: Plan::new(r),
     };
     let mut csv = csv::Writer::from_writer(out.stream("features.csv")?);
-    // The columns: every feature of every group (a lower speed has more GM harmonics in the
-    // bandwidth, so more segments), from the first healthy block of each group; a group
-    // without a column leaves it empty.
-    let mut columns = std::collections::BTreeSet::new();
-    for v in &r.variants {
-        for si in 0..r.config.campaign.speeds_rps.len() {
-            columns.extend(group_columns(&ctx, v.index, si)?);
-        }
-    }
-    let columns: Vec<String> = columns.into_iter().collect();
     let mut manifest = Manifest {
         w: csv::Writer::from_writer(out.stream("manifest.csv")?),
         header: None,
+        columns: feature_columns(&ctx)?,
     };
     let mut header_written = false;
     let mut groups = Vec::new();
@@ -306,7 +297,6 @@ pub fn evaluate(r: &Resolved, dir: &Path, out: &OutDir) -> Result<Evaluation> {
                 si,
                 speed,
                 &mut csv,
-                &columns,
                 &mut header_written,
                 &mut manifest,
             )?);
@@ -327,100 +317,60 @@ pub fn evaluate(r: &Resolved, dir: &Path, out: &OutDir) -> Result<Evaluation> {
     })
 }
 
-/// The feature columns of one group's CSV rows, from its first healthy block.
-fn group_columns(ctx: &Ctx<'_>, variant: usize, speed_i: usize) -> Result<Vec<String>> {
+/// The feature columns of `features.csv` and `manifest.csv`: every feature except the
+/// per-order segment energies, the union over every (variant, speed) group (sorted by name),
+/// from the first healthy record of each group.
+fn feature_columns(ctx: &Ctx<'_>) -> Result<Vec<String>> {
     let r = ctx.r;
-    let v = &r.variants[variant];
-    let pair = v.model.gear.check()?;
-    let (zg, zp) = (pair.gear().teeth, pair.pinion().teeth);
-    let gear = GearRef::new("simulated", "output", "gear", zg);
-    let speed = r.config.campaign.speeds_rps[speed_i];
-    let nominal_gear_hz = speed * f64::from(zp) / f64::from(zg);
-    let Some(healthy_i) = r
+    let healthy_i = r
         .states
         .iter()
         .position(|s| s.eq_ignore_ascii_case("healthy"))
-    else {
-        return Ok(Vec::new());
-    };
-    let Some(case) = ctx.cases(variant, speed_i, healthy_i).into_iter().next() else {
-        return Ok(Vec::new());
-    };
-    let mut rec = ctx.read(&case)?;
-    rec.sa.truncate(1);
-    let blocks = features_of(
-        &rec,
-        &gear,
-        v.model.simulation.sample_rate_hz,
-        nominal_gear_hz,
-    )?;
-    Ok(blocks
-        .first()
-        .map(|(_, _, f)| {
-            f.to_map()
-                .into_keys()
-                .filter(|k| !k.starts_with("seg") || k.ends_with(".rms"))
-                .collect()
-        })
-        .unwrap_or_default())
-}
-
-/// The circular shift, as a fraction of a revolution in [0, 1), at which `reference` (one
-/// revolution, any length) best matches `signal` (one revolution, any length) in the least
-/// squares sense: both are resampled to `signal`'s length and compared after removing their
-/// means. `None` when either is empty.
-pub fn align_rev(reference: &[f64], signal: &[f64]) -> Option<f64> {
-    let n = signal.len();
-    if n == 0 || reference.is_empty() {
-        return None;
-    }
-    let m = reference.len();
-    let rs: Vec<f64> = (0..n)
-        .map(|i| {
-            let x = i as f64 * m as f64 / n as f64;
-            let i0 = x.floor() as usize % m;
-            let fr = x - x.floor();
-            reference[i0] * (1.0 - fr) + reference[(i0 + 1) % m] * fr
-        })
-        .collect();
-    let mr = rs.iter().sum::<f64>() / n as f64;
-    let ms = signal.iter().sum::<f64>() / n as f64;
-    // Maximising the cross-correlation minimises the squared difference of equal-energy curves.
-    let mut best = (f64::NEG_INFINITY, 0usize);
-    for shift in 0..n {
-        let c: f64 = (0..n)
-            .map(|i| (rs[i] - mr) * (signal[(i + shift) % n] - ms))
-            .sum();
-        if c > best.0 {
-            best = (c, shift);
+        .unwrap_or(0);
+    let mut set = std::collections::BTreeSet::new();
+    for v in &r.variants {
+        let pair = v.model.gear.check()?;
+        let zg = pair.gear().teeth;
+        let gear = GearRef::new("simulated", "output", "gear", zg);
+        for (si, &speed) in r.config.campaign.speeds_rps.iter().enumerate() {
+            let Some(case) = ctx.cases(v.index, si, healthy_i).into_iter().next() else {
+                continue;
+            };
+            let rec = ctx.read(&case)?;
+            let nominal = speed * f64::from(pair.pinion().teeth) / f64::from(zg);
+            for (_, _, f) in features_of(&rec, &gear, v.model.simulation.sample_rate_hz, nominal)?
+                .iter()
+                .take(1)
+            {
+                set.extend(
+                    f.names
+                        .iter()
+                        .filter(|k| !k.starts_with("seg") || k.ends_with(".rms"))
+                        .cloned(),
+                );
+            }
         }
     }
-    Some(best.1 as f64 / n as f64)
+    Ok(set.into_iter().collect())
 }
 
 /// `manifest.csv`: one row per record, for pandas (`pd.read_csv`) without glue.
 struct Manifest {
     w: csv::Writer<crate::write::AtomicFile>,
     header: Option<Vec<String>>,
+    /// Feature columns: the union over every group (speeds differ in their segments).
+    columns: Vec<String>,
 }
 
 /// Files of a kept record, in manifest column order.
 const RECORD_COLUMNS: [&str; 5] = ["vertical", "horizontal", "axial", "tach", "pulses"];
 
 impl Manifest {
-    /// One record's row; `columns` are the feature columns of every group (a group without
-    /// one leaves it empty).
-    fn row(
-        &mut self,
-        rec: &CaseResult,
-        label: &str,
-        blocks: &[Block],
-        columns: &[String],
-    ) -> Result<()> {
+    fn row(&mut self, rec: &CaseResult, label: &str, blocks: &[Block]) -> Result<()> {
         if blocks.is_empty() {
             return Ok(());
         }
-        let names = columns;
+        let names = self.columns.clone();
         if self.header.is_none() {
             let mut h: Vec<String> = [
                 "case",
@@ -461,7 +411,9 @@ impl Manifest {
             );
         }
         // Features: the mean over the record's blocks.
-        for n in names {
+        for n in &names {
+            // A feature this record's speed does not have (a segment beyond its bandwidth)
+            // is an empty field.
             let vals: Vec<f64> = blocks.iter().filter_map(|(_, _, f)| f.get(n)).collect();
             if vals.is_empty() {
                 row.push(String::new());
@@ -473,6 +425,39 @@ impl Manifest {
     }
 }
 
+/// The circular shift, as a fraction of a revolution in [0, 1), at which `reference` (one
+/// revolution, any length) best matches `signal` (one revolution, any length) in the least
+/// squares sense: both are resampled to `signal`'s length and compared after removing their
+/// means. `None` when either is empty.
+pub fn align_rev(reference: &[f64], signal: &[f64]) -> Option<f64> {
+    let n = signal.len();
+    if n == 0 || reference.is_empty() {
+        return None;
+    }
+    let m = reference.len();
+    let rs: Vec<f64> = (0..n)
+        .map(|i| {
+            let x = i as f64 * m as f64 / n as f64;
+            let i0 = x.floor() as usize % m;
+            let fr = x - x.floor();
+            reference[i0] * (1.0 - fr) + reference[(i0 + 1) % m] * fr
+        })
+        .collect();
+    let mr = rs.iter().sum::<f64>() / n as f64;
+    let ms = signal.iter().sum::<f64>() / n as f64;
+    // Maximising the cross-correlation minimises the squared difference of equal-energy curves.
+    let mut best = (f64::NEG_INFINITY, 0usize);
+    for shift in 0..n {
+        let c: f64 = (0..n)
+            .map(|i| (rs[i] - mr) * (signal[(i + shift) % n] - ms))
+            .sum();
+        if c > best.0 {
+            best = (c, shift);
+        }
+    }
+    Some(best.1 as f64 / n as f64)
+}
+
 fn csv_err(e: csv::Error) -> Error {
     Error::Store {
         path: "features.csv".into(),
@@ -480,14 +465,12 @@ fn csv_err(e: csv::Error) -> Error {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
 fn evaluate_group(
     ctx: &Ctx<'_>,
     variant: usize,
     speed_i: usize,
     speed: f64,
     csv: &mut csv::Writer<crate::write::AtomicFile>,
-    columns: &[String],
     header_written: &mut bool,
     manifest: &mut Manifest,
 ) -> Result<Group> {
@@ -612,9 +595,8 @@ fn evaluate_group(
                 }
             }
             let blocks = features_of(&rec, &gear, fs, nominal_gear_hz)?;
-            manifest.row(&rec, &label, &blocks, columns)?;
+            manifest.row(&rec, &label, &blocks)?;
             for (record, b, f) in &blocks {
-                let map = f.to_map();
                 if !*header_written {
                     let mut h = vec![
                         "case".to_string(),
@@ -624,7 +606,7 @@ fn evaluate_group(
                         "record".into(),
                         "block".into(),
                     ];
-                    h.extend(columns.iter().cloned());
+                    h.extend(manifest.columns.iter().cloned());
                     csv.write_record(&h).map_err(csv_err)?;
                     *header_written = true;
                 }
@@ -637,9 +619,10 @@ fn evaluate_group(
                     b.to_string(),
                 ];
                 row.extend(
-                    columns
+                    manifest
+                        .columns
                         .iter()
-                        .map(|k| map.get(k).map_or(String::new(), |v| format!("{v}"))),
+                        .map(|n| f.get(n).map(|v| format!("{v}")).unwrap_or_default()),
                 );
                 csv.write_record(&row).map_err(csv_err)?;
                 all_rms.push(f.get("diff.rms").unwrap_or(f64::NAN));
