@@ -20,6 +20,7 @@
 //! - `tidy`: no `.unwrap()`/`.expect(`/`panic!(` in the library crates' non-test code (also a
 //!   `#[test]`, so `cargo test` runs it).
 
+mod docs;
 mod fixtures;
 mod fuzz;
 mod gearlab;
@@ -40,7 +41,8 @@ tasks:
   fuzz [--seconds N]   run each cargo-fuzz target for N s (default 60); not part of ci
   phm09 --data DIR     the PHM09 study (docs/phm09-study.md) on the helical zips in DIR
   tidy                 no unwrap/expect/panic! in library crates' non-test code
-  python               the Python package step of ci alone (venv, maturin develop, pytest)";
+  python               the Python package step of ci alone (venv, maturin develop, pytest)
+  docs                 run every command block of README.md and docs/tutorial.md (part of ci)";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -52,6 +54,7 @@ fn main() -> ExitCode {
         "fixtures" => flags(rest, &["--check"]).and_then(|f| fixtures::run(f.contains(&"--check"))),
         "fuzz" => fuzz_args(rest).and_then(fuzz::run),
         "tidy" => tidy_task(),
+        "docs" => docs::run(),
         "phm09" => phm09::parse(rest).and_then(|o| phm09::run(&o)),
         "python" => flags(rest, &[]).and_then(|_| python::run_step()),
         "help" | "--help" | "-h" => {
@@ -142,6 +145,35 @@ fn tidy_task() -> Result<(), String> {
     }
 }
 
+/// The real-data tests that read the PHM09 recordings (not in the repository) return early
+/// when the folder is absent; cargo hides their skip lines, so the count is printed here.
+fn phm09_skips() {
+    let data = root().join("../shared/data/phm09");
+    if data.is_dir() {
+        println!("phm09: recordings found, the real-data tests ran");
+        return;
+    }
+    let files = [
+        "crates/order-tracking/tests/phm09.rs",
+        "crates/health-indicator/tests/phm09.rs",
+        "crates/cli/tests/analyze.rs",
+    ];
+    let mut n = 0;
+    for f in files {
+        let text = std::fs::read_to_string(root().join(f)).unwrap_or_default();
+        // Every test of the phm09 files, and the one `real_phm09_*` test of the cli.
+        n += if f.ends_with("phm09.rs") {
+            text.matches("#[test]").count()
+        } else {
+            text.matches("fn real_phm09").count()
+        };
+    }
+    println!(
+        "phm09: SKIPPED {n} real-data test(s): {} not found (they pass without checking anything)",
+        data.display()
+    );
+}
+
 fn ci() -> Result<(), String> {
     run(
         "cargo fmt --check",
@@ -159,7 +191,10 @@ fn ci() -> Result<(), String> {
         ]),
     )?;
     run("cargo test", cargo().args(["test", "--workspace"]))?;
+    phm09_skips();
     python::run_step()?;
+    eprintln!("\n== xtask: docs ==");
+    docs::run()?;
     if regress::has_goldens() {
         eprintln!("\n== xtask: regress ==");
         regress::run(false)?;

@@ -427,7 +427,11 @@ fn ml_dataset_mode_keeps_records_and_writes_a_manifest_and_quoted_tables() {
         );
     }
     let erows: Vec<csv::StringRecord> = ev.records().map(|r| r.unwrap()).collect();
-    assert_eq!(erows.len(), 4 * 2 * 3, "4 variants × 2 speeds × (healthy test + 2 states)");
+    assert_eq!(
+        erows.len(),
+        4 * 2 * 3,
+        "4 variants × 2 speeds × (healthy test + 2 states)"
+    );
     for r in &erows {
         assert_eq!(r.len(), eh.len(), "a row split by an unquoted comma: {r:?}");
     }
