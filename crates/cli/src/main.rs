@@ -2,7 +2,8 @@
 //!
 //! The command line of gearlab: it reads TOML configs, calls the library crates and writes
 //! tables, signals and plots. Every subcommand takes `--json` and then prints exactly one JSON
-//! object on stdout (on failure `{"error": "…"}`, with the exit code 1).
+//! object on stdout (on failure `{"error": "…"}`, with the exit code 1, or 2 for a usage
+//! error: an unknown subcommand or option, a missing or malformed value).
 
 mod cmd;
 mod output;
@@ -52,17 +53,60 @@ enum Command {
     Evaluate(cmd::evaluate::Args),
 }
 
+/// Exit code of a failed command.
+const EXIT_FAILED: i32 = 1;
+/// Exit code of a usage error (unknown subcommand or option, missing or malformed value).
+const EXIT_USAGE: i32 = 2;
+
 fn main() {
-    let cli = Cli::parse();
-    let json = cli.json;
+    let args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    // `--json` is looked for before parsing, so that a usage error can honour it too.
+    let json = args
+        .iter()
+        .skip(1)
+        .take_while(|a| a.as_os_str() != "--")
+        .any(|a| a.as_os_str() == "--json");
+    let cli = match parse(&args) {
+        Ok(cli) => cli,
+        Err(e) => usage_error(json, &e),
+    };
     let result = run(cli);
     match result {
         Ok(value) => output::emit(json, &value),
         Err(err) => {
             output::emit_error(json, &err);
-            std::process::exit(1);
+            std::process::exit(EXIT_FAILED);
         }
     }
+}
+
+/// The command line, with negative numbers accepted as option values in every subcommand
+/// (`--seconds -1` reaches the check that says "must be positive").
+fn parse(args: &[std::ffi::OsString]) -> Result<Cli, clap::Error> {
+    use clap::{CommandFactory, FromArgMatches};
+    let cmd = Cli::command()
+        .allow_negative_numbers(true)
+        .mut_subcommands(|s| s.allow_negative_numbers(true));
+    let matches = cmd.try_get_matches_from(args)?;
+    Cli::from_arg_matches(&matches)
+}
+
+/// Help and version go to stdout with exit 0; every other parse error is a usage error: exit
+/// 2, the message on stderr and, under `--json`, `{"error": …}` on stdout.
+fn usage_error(json: bool, e: &clap::Error) -> ! {
+    use clap::error::ErrorKind;
+    if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+        let _ = e.print();
+        std::process::exit(0);
+    }
+    if json {
+        let text = e.render().to_string();
+        let msg = text.trim().trim_start_matches("error: ").to_string();
+        output::emit_usage_error(&msg);
+    } else {
+        let _ = e.print();
+    }
+    std::process::exit(EXIT_USAGE);
 }
 
 fn run(cli: Cli) -> anyhow::Result<output::Report> {

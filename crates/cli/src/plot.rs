@@ -118,12 +118,14 @@ pub fn draw(
         "svg" => {
             let root = SVGBackend::new(&tmp, size).into_drawing_area();
             draw_on(&root, panels)?;
-            root.present().map_err(|e| anyhow!("{e}"))?;
+            root.present()
+                .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
         }
         "png" => {
             let root = BitMapBackend::new(&tmp, size).into_drawing_area();
             draw_on(&root, panels)?;
-            root.present().map_err(|e| anyhow!("{e}"))?;
+            root.present()
+                .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
         }
         other => {
             return Err(anyhow!(
@@ -298,12 +300,14 @@ pub fn heatmap(
         "svg" => {
             let root = SVGBackend::new(&tmp, size).into_drawing_area();
             heat_on(&root, title, x_label, x_range, rows, row_labels, log10)?;
-            root.present().map_err(|e| anyhow!("{e}"))?;
+            root.present()
+                .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
         }
         "png" => {
             let root = BitMapBackend::new(&tmp, size).into_drawing_area();
             heat_on(&root, title, x_label, x_range, rows, row_labels, log10)?;
-            root.present().map_err(|e| anyhow!("{e}"))?;
+            root.present()
+                .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
         }
         other => return Err(anyhow!("plot {}: unknown format {other:?}", path.display())),
     }

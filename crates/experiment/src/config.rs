@@ -284,3 +284,42 @@ pub fn load_pair(path: Option<&Path>) -> Result<(GearPair, String)> {
         Err(e) => Err(Error::from(e).context(format!("{origin}: [gear]"))),
     }
 }
+
+/// Warnings about a gear pair that is legal but questionable (each names the key): a face
+/// width below one normal module (real gears have several; `simulate` refuses a pair whose
+/// mesh stiffness cannot hold the load, and `geometry`/`stiffness` say so up front).
+pub fn pair_warnings(pair: &GearPair) -> Vec<String> {
+    let mut w = Vec::new();
+    let (b, m) = (pair.face_width_m(), pair.normal_module_m());
+    if b < m {
+        w.push(format!(
+            "gear.face_width_mm = {:e} mm is less than one normal module ({} mm): an implausibly thin tooth; its mesh stiffness scales with the face width, and `simulate` refuses a pair whose stiffness cannot carry the load",
+            b * 1e3,
+            m * 1e3
+        ));
+    }
+    w
+}
+
+/// Warnings of the full model: [`pair_warnings`], and whether the dynamic model accepts the
+/// healthy mesh (`simulate` refuses what it refuses; `stiffness` only warns).
+pub fn model_warnings(
+    loaded: &LoadedModel,
+    pair: &GearPair,
+    healthy: &mesh_stiffness::TabulatedMesh,
+) -> Vec<String> {
+    let mut w = pair_warnings(pair);
+    let model = gear_dynamics::PairGeometry::from_pair(pair)
+        .map_err(|e| e.to_string())
+        .and_then(|g| {
+            gear_dynamics::Model::new(&loaded.config.dynamics, g, healthy)
+                .map_err(|e| e.to_string())
+        });
+    if let Err(e) = model {
+        w.push(format!(
+            "{}: `simulate` would refuse this model: [dynamics]: {e}",
+            loaded.origin
+        ));
+    }
+    w
+}

@@ -13,6 +13,8 @@
 //!   ([`bridge`]);
 //! - **campaigns** ([`campaign`]): plan (arithmetic, any size), run (parallel, resumable,
 //!   sharded, locked, checksummed), and the streamed evaluation;
+//! - the **bounds** of one simulated record ([`bounds`]: samples, integrator steps, gearmesh
+//!   and tachometer against the Nyquist frequency), checked before any work starts;
 //! - the one module every write goes through ([`write`]): confined below the output folder,
 //!   exclusive temporary file then rename, cleaned up on error.
 //!
@@ -28,6 +30,7 @@
 //! # Ok(()) }
 //! ```
 
+pub mod bounds;
 pub mod bridge;
 pub mod campaign;
 pub mod config;

@@ -10,7 +10,7 @@ use gear_geom::{FaultState, GearPair};
 use mesh_stiffness::TabulatedMesh;
 
 use crate::config::LoadedModel;
-use crate::error::{Error, Result, ResultExt};
+use crate::error::{Error, Problem, Result, ResultExt};
 
 /// What to change in the config's `[simulation]` section for one run (all optional).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -127,7 +127,9 @@ impl Scenario {
         Ok(mesh)
     }
 
-    /// The config's `[simulation]` section with `spec` applied, checked.
+    /// The config's `[simulation]` section with `spec` applied, checked: its values, and the
+    /// work of the record against the bounds of [`crate::bounds`] (samples, integrator steps,
+    /// gearmesh and tachometer against the Nyquist frequency), before anything is allocated.
     pub fn simulation(&self, spec: &RunSpec) -> Result<SimulationParams> {
         let mut sim = self.loaded.config.simulation.clone();
         if let Some(s) = spec.speed_rps {
@@ -144,6 +146,17 @@ impl Scenario {
         }
         sim.validate()
             .ctx(|| format!("{}: [simulation]", self.loaded.origin))?;
+        let teeth = (self.pair.pinion().teeth, self.pair.gear().teeth);
+        let problems: Vec<Problem> = crate::bounds::work_problems(&sim, teeth)
+            .into_iter()
+            .map(|p| Problem::new(p.key, p.message))
+            .collect();
+        if !problems.is_empty() {
+            return Err(Error::Config {
+                origin: format!("{}: [simulation]", self.loaded.origin),
+                problems,
+            });
+        }
         Ok(sim)
     }
 

@@ -3,7 +3,8 @@
 //! and their check, angular resampling of the chosen shaft, synchronous average(s), residual,
 //! difference signal and its envelope, order spectrum.
 //!
-//! Files in `DIR/<file stem>/`: `sa.csv` (angle in revolutions, SA, residual, difference,
+//! Files in `DIR/<file stem>/` (the stem made a safe folder name, `-2`, `-3`, … added when
+//! two files share one; every write stays below DIR): `sa.csv` (angle in revolutions, SA, residual, difference,
 //! envelope of the difference), `sa.npy`, `residual.npy`, `difference.npy`, `envelope.npy`,
 //! `spectrum.csv` / `spectrum.npy` (SA order amplitudes), `blocks.csv` (one SA per block of K
 //! revolutions, when `--revs-per-block` is given), `summary.json`, and the plots `sa.<fmt>` (SA
@@ -16,14 +17,15 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, bail};
+use anyhow::bail;
 use order_tracking::io::{npy, record};
 use order_tracking::{Analysis, AnalysisOptions, Rig, analyze, pipeline, read_measurement};
 use serde_json::json;
 
 use crate::cmd::Ctx;
-use crate::output::{Report, write_csv, write_json};
+use crate::output::{Report, csv_in, json_in, plot_in};
 use crate::plot::{Panel, Series, draw};
+use gear_experiment::OutDir;
 
 /// Arguments of `gearlab analyze`.
 #[derive(Debug, clap::Args)]
@@ -63,23 +65,25 @@ fn top_orders(a: &Analysis, n: usize) -> Vec<(usize, f64)> {
     k.into_iter().take(n).map(|o| (o, amp[o])).collect()
 }
 
+/// Most samples per revolution `--samples-per-rev` may ask for (2²⁰; the automatic choice is
+/// the power of two above the samples per revolution at the slowest speed, 2¹¹ for a 30 Hz
+/// shaft at 50 kHz).
+pub const MAX_SAMPLES_PER_REV: usize = 1 << 20;
+
+/// The output folder of `file` below `--out`: its stem made a safe single name
+/// ([`gear_experiment::write::safe_name`]: `..`, `.`, separators and leading dots rewritten),
+/// distinct from every folder used before (compared without case, for case-insensitive file
+/// systems): `name`, `name-2`, `name-3`, ….
 fn out_stem(file: &Path, used: &mut Vec<String>) -> String {
-    let base: String = file
+    let raw = file
         .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("file")
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || "-_.".contains(c) {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "file".to_string());
+    let base = gear_experiment::write::safe_name(&raw);
+    let taken = |s: &str, used: &[String]| used.iter().any(|u| u.eq_ignore_ascii_case(s));
     let mut stem = base.clone();
     let mut i = 2;
-    while used.contains(&stem) {
+    while taken(&stem, used) {
         stem = format!("{base}-{i}");
         i += 1;
     }
@@ -104,12 +108,13 @@ fn rig_for(file: &Path, rig: Option<&Rig>) -> anyhow::Result<Rig> {
     Ok(record::read(file)?.rig()?)
 }
 
-fn write_outputs(a: &Analysis, dir: &Path, format: &str) -> anyhow::Result<serde_json::Value> {
+fn write_outputs(a: &Analysis, dir: &OutDir, format: &str) -> anyhow::Result<serde_json::Value> {
     let b = &a.overall;
     let n = b.sa.len();
     let angle: Vec<f64> = (0..n).map(|i| i as f64 / n as f64).collect();
-    write_csv(
-        &dir.join("sa.csv"),
+    let sa_csv = csv_in(
+        dir,
+        "sa.csv",
         &["angle_rev", "sa", "residual", "difference", "envelope"],
         (0..n).map(|i| {
             vec![
@@ -121,21 +126,21 @@ fn write_outputs(a: &Analysis, dir: &Path, format: &str) -> anyhow::Result<serde
             ]
         }),
     )?;
-    let npy_out = |name: &str, data: &[f64]| -> anyhow::Result<()> {
-        let p = dir.join(name);
-        crate::output::write_atomic(&p, &npy::encode_f64(data))
+    let npy_out = |name: &str, data: &[f64]| -> anyhow::Result<PathBuf> {
+        Ok(dir.write(name, &npy::encode_f64(data))?)
     };
-    npy_out("sa.npy", &b.sa)?;
+    let sa_npy = npy_out("sa.npy", &b.sa)?;
     npy_out("residual.npy", &b.residual)?;
-    npy_out("difference.npy", &b.difference)?;
+    let difference_npy = npy_out("difference.npy", &b.difference)?;
     npy_out("envelope.npy", &b.envelope)?;
     let amp = b.spectrum.amplitudes();
-    write_csv(
-        &dir.join("spectrum.csv"),
+    let spectrum_csv = csv_in(
+        dir,
+        "spectrum.csv",
         &["order", "amplitude"],
         amp.iter().enumerate().map(|(k, v)| vec![k as f64, *v]),
     )?;
-    npy_out("spectrum.npy", &amp)?;
+    let spectrum_npy = npy_out("spectrum.npy", &amp)?;
     if a.blocks.len() > 1
         || a.blocks
             .first()
@@ -144,8 +149,9 @@ fn write_outputs(a: &Analysis, dir: &Path, format: &str) -> anyhow::Result<serde
         let mut header = vec!["angle_rev".to_string()];
         header.extend((0..a.blocks.len()).map(|i| format!("block_{i}")));
         let h: Vec<&str> = header.iter().map(String::as_str).collect();
-        write_csv(
-            &dir.join("blocks.csv"),
+        csv_in(
+            dir,
+            "blocks.csv",
             &h,
             (0..n).map(|i| {
                 let mut row = vec![angle[i]];
@@ -156,7 +162,7 @@ fn write_outputs(a: &Analysis, dir: &Path, format: &str) -> anyhow::Result<serde
     }
 
     // plots
-    let sa_plot = dir.join(format!("sa.{format}"));
+    let sa_plot = plot_in(dir, &format!("sa.{format}"))?;
     draw(
         &sa_plot,
         &[
@@ -198,7 +204,7 @@ fn write_outputs(a: &Analysis, dir: &Path, format: &str) -> anyhow::Result<serde
             sby.push(v);
         }
     }
-    let spec_plot = dir.join(format!("spectrum.{format}"));
+    let spec_plot = plot_in(dir, &format!("spectrum.{format}"))?;
     draw(
         &spec_plot,
         &[Panel {
@@ -220,11 +226,11 @@ fn write_outputs(a: &Analysis, dir: &Path, format: &str) -> anyhow::Result<serde
         420,
     )?;
     Ok(json!({
-        "sa_csv": dir.join("sa.csv"),
-        "spectrum_csv": dir.join("spectrum.csv"),
-        "sa_npy": dir.join("sa.npy"),
-        "difference_npy": dir.join("difference.npy"),
-        "spectrum_npy": dir.join("spectrum.npy"),
+        "sa_csv": sa_csv,
+        "spectrum_csv": spectrum_csv,
+        "sa_npy": sa_npy,
+        "difference_npy": difference_npy,
+        "spectrum_npy": spectrum_npy,
         "sa_plot": sa_plot,
         "spectrum_plot": spec_plot,
     }))
@@ -242,8 +248,14 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         Some(p) => Some(Rig::load(p)?),
         None => None,
     };
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    if let Some(n) = args.samples_per_rev
+        && !(4..=MAX_SAMPLES_PER_REV).contains(&n)
+    {
+        bail!(
+            "--samples-per-rev {n}: must be a power of two in 4..={MAX_SAMPLES_PER_REV} (2^20); without it the rate is chosen from the shaft speed"
+        );
+    }
+    let out = OutDir::create(&args.out)?;
     let opts = AnalysisOptions {
         shaft: args.shaft.clone(),
         channel: args.channel.clone(),
@@ -266,7 +278,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             .unwrap_or_else(|| rig.default_shaft_name().to_string());
         match analyze(&m, &rig, &opts) {
             Ok(a) => {
-                let dir = args.out.join(out_stem(file, &mut used));
+                let dir = out.sub(out_stem(file, &mut used))?;
                 let outputs = write_outputs(&a, &dir, &args.format)?;
                 let top = top_orders(&a, 10);
                 let entry = json!({
@@ -286,7 +298,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
                     "top_orders": top.iter().map(|(o, v)| json!({"order": o, "amplitude": v})).collect::<Vec<_>>(),
                     "outputs": outputs,
                 });
-                write_json(&dir.join("summary.json"), &entry)?;
+                json_in(&dir, "summary.json", &entry)?;
                 text.push_str(&format!(
                     "{}: {} shaft {:.4} Hz, {} revolutions ({} block(s)), {} samples/rev; top orders {}\n",
                     file.display(),
@@ -335,6 +347,6 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         }
     }
     let value = json!({ "files": files, "out": args.out });
-    write_json(&args.out.join("analyze.json"), &value)?;
+    json_in(&out, "analyze.json", &value)?;
     Ok(Report::new(value, text))
 }

@@ -97,6 +97,11 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     if args.plot.is_some() && ext != "svg" && ext != "png" {
         anyhow::bail!("--format must be svg or png, got {:?}", args.format);
     }
+    let plot_dir = match &args.plot {
+        Some(d) => Some(gear_experiment::OutDir::create(d)?),
+        None => None,
+    };
+    let mut used: Vec<String> = Vec::new();
     for s in cat.states() {
         let grid = pair.tooth_grid(s.member, args.slices, args.heights)?;
         let mask = s.mask(&grid);
@@ -116,7 +121,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             "{:10} {:7} {:>5} {:10} {:>9.4}  {}\n",
             s.name, s.member, s.tooth, kind, frac, s.description
         ));
-        if let Some(dir) = &args.plot {
+        if let Some(dir) = &plot_dir {
             let panel = mask_panel(
                 format!(
                     "{}: {} (removed volume {:.1} %)",
@@ -127,7 +132,13 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
                 &grid,
                 &mask,
             );
-            let path = dir.join(format!("mask-{}.{ext}", s.name));
+            // State names come from the catalogue: made safe file names, and distinct.
+            let mut name = gear_experiment::write::safe_name(&s.name);
+            while used.iter().any(|u| u.eq_ignore_ascii_case(&name)) {
+                name.push('_');
+            }
+            used.push(name.clone());
+            let path = crate::output::plot_in(dir, &format!("mask-{name}.{ext}"))?;
             draw(&path, std::slice::from_ref(&panel), 700, 420)
                 .with_context(|| format!("drawing {}", path.display()))?;
             if !ctx.json {
@@ -137,11 +148,11 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             panels.push(panel);
         }
     }
-    if let Some(dir) = &args.plot {
-        let path = dir.join(format!("masks.{ext}"));
+    if let Some(dir) = &plot_dir {
+        let path = crate::output::plot_in(dir, &format!("masks.{ext}"))?;
         draw(&path, &panels, 700, 300).with_context(|| format!("drawing {}", path.display()))?;
         plots.push(path.display().to_string());
-        text.push_str(&format!("\nplots in {}\n", dir.display()));
+        text.push_str(&format!("\nplots in {}\n", dir.root().display()));
     }
     let j = json!({
         "catalogue": cat.origin(),

@@ -134,12 +134,14 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     if let Some(m) = j.as_object_mut() {
         m.insert("config".into(), json!(origin));
     }
+    let warnings = gear_experiment::config::pair_warnings(&pair);
     if let Some(dir) = &args.plot {
         let ext = args.format.to_ascii_lowercase();
         if ext != "svg" && ext != "png" {
             anyhow::bail!("--format must be svg or png, got {:?}", args.format);
         }
-        let path = dir.join(format!("tooth-profiles.{ext}"));
+        let dir = gear_experiment::OutDir::create(dir)?;
+        let path = crate::output::plot_in(&dir, &format!("tooth-profiles.{ext}"))?;
         draw(&path, &profile_panels(&pair), 800, 600)?;
         if !ctx.json {
             eprintln!("wrote {}", path.display());
@@ -228,5 +230,5 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             w.tip_thickness_m() * 1e3
         ));
     }
-    Ok(Report::new(j, t))
+    Ok(Report::new(j, t).with_warnings(warnings))
 }

@@ -6,14 +6,14 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::Context;
 use gear_dynamics::{Record, Shaft};
 use order_tracking::io::npy::encode_f64;
 use serde_json::json;
 
 use crate::cmd::Ctx;
-use crate::output::{Report, write_atomic, write_csv, write_json};
+use crate::output::{Report, csv_in, json_in, plot_in};
 use crate::plot::{Panel, Series, draw};
+use gear_experiment::OutDir;
 
 /// Arguments of `gearlab simulate`.
 #[derive(Debug, clap::Args)]
@@ -55,6 +55,33 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
+    for (flag, v, zero_ok) in [
+        ("--speed-rps", args.speed_rps, false),
+        ("--seconds", args.seconds, false),
+        ("--transient-s", args.transient_s, true),
+    ] {
+        if let Some(v) = v
+            && !(v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0)))
+        {
+            let what = if zero_ok {
+                "must be finite and at least 0"
+            } else {
+                "must be positive"
+            };
+            anyhow::bail!("{flag} {v}: {} {what}", &flag[2..].replace('-', " "));
+        }
+    }
+    if !matches!(args.plot.as_str(), "svg" | "png" | "none") {
+        anyhow::bail!("--plot must be svg, png or none, got {:?}", args.plot);
+    }
+    if let Some(stem) = &args.stem
+        && gear_experiment::write::safe_name(stem) != *stem
+    {
+        anyhow::bail!(
+            "--stem {stem:?}: must be a plain file name (no path separators, no leading dot, no `..`), e.g. {:?}",
+            gear_experiment::write::safe_name(stem)
+        );
+    }
     let sc = gear_experiment::Scenario::load(args.config.as_deref(), args.catalogue.as_deref())?;
     let origin = sc.origin().to_string();
     let sim = sc.simulation(&gear_experiment::RunSpec {
@@ -83,19 +110,19 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     let started = Instant::now();
     let rec = sc.simulate(&fault.name, &cfg.simulation, &config_hash)?;
     let wall = started.elapsed().as_secs_f64();
-    let stem = args
-        .stem
-        .clone()
-        .unwrap_or_else(|| format!("{}-{}rps", fault.name, cfg.simulation.speed_rps));
-    if gear_experiment::write::safe_name(&stem) != stem {
-        anyhow::bail!(
-            "--stem {stem:?}: must be a plain file name (no path separators, no leading dot, no `..`), e.g. {:?}",
-            gear_experiment::write::safe_name(&stem)
-        );
-    }
-    let sidecar = write_record(&args.out, &stem, &rec, &origin, &config_hash)?;
-    write_json(
-        &args.out.join(format!("{stem}.config.json")),
+    // The default stem is built from the catalogue's state name: made safe, not refused.
+    let stem = match &args.stem {
+        Some(s) => s.clone(),
+        None => gear_experiment::write::safe_name(&format!(
+            "{}-{}rps",
+            fault.name, cfg.simulation.speed_rps
+        )),
+    };
+    let out = OutDir::create(&args.out)?;
+    let sidecar = write_record(&out, &stem, &rec, &origin, &config_hash)?;
+    json_in(
+        &out,
+        &format!("{stem}.config.json"),
         &serde_json::from_str(&resolved)?,
     )?;
     if args.csv {
@@ -109,8 +136,9 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
                 rec.gms_n_per_m[i],
             ]
         });
-        write_csv(
-            &args.out.join(format!("{stem}.csv")),
+        csv_in(
+            &out,
+            &format!("{stem}.csv"),
             &[
                 "time_s",
                 "vertical_g",
@@ -123,7 +151,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         )?;
     }
     if args.plot != "none" {
-        plot_record(&args.out.join(format!("{stem}.{}", args.plot)), &rec)?;
+        plot_record(&plot_in(&out, &format!("{stem}.{}", args.plot))?, &rec)?;
     }
     let total = cfg.simulation.duration_s + cfg.simulation.transient_s;
     let rtf = total / wall.max(1e-12);
@@ -153,13 +181,12 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
 /// Writes the record as `<dir>/<stem>.json` plus `.npy` channels (format of
 /// `notes/api-record.md`). Returns the sidecar path.
 pub fn write_record(
-    dir: &Path,
+    dir: &OutDir,
     stem: &str,
     rec: &Record,
     origin: &str,
     config_hash: &str,
 ) -> anyhow::Result<PathBuf> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let arrays: [(&str, &[f64]); 8] = [
         ("vertical", &rec.vertical_g),
         ("horizontal", &rec.horizontal_g),
@@ -171,7 +198,7 @@ pub fn write_record(
         ("gms", &rec.gms_n_per_m),
     ];
     for (name, data) in arrays {
-        write_atomic(&dir.join(format!("{stem}.{name}.npy")), &encode_f64(data))?;
+        dir.write(format!("{stem}.{name}.npy"), &encode_f64(data))?;
     }
     let (zp, zg) = rec.meta.teeth;
     let ratio = f64::from(zp) / f64::from(zg);
@@ -203,9 +230,7 @@ pub fn write_record(
             "gear-dynamics": gear_dynamics::VERSION,
         },
     });
-    let path = dir.join(format!("{stem}.json"));
-    write_json(&path, &sidecar)?;
-    Ok(path)
+    json_in(dir, &format!("{stem}.json"), &sidecar)
 }
 
 /// The vertical signal (first gear revolutions) and its amplitude spectrum in gear-shaft

@@ -18,8 +18,9 @@ use mesh_stiffness::TabulatedMesh;
 use serde_json::json;
 
 use crate::cmd::Ctx;
-use crate::output::{Report, write_csv, write_json};
+use crate::output::{Report, csv_in, json_in, plot_in};
 use crate::plot::{Panel, Series, draw};
+use gear_experiment::OutDir;
 
 /// Arguments of `gearlab stiffness`.
 #[derive(Debug, clap::Args)]
@@ -171,15 +172,20 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         "states": json_states,
     });
 
+    let warnings = match results.iter().find(|r| r.name == healthy.name) {
+        Some(h) => gear_experiment::config::model_warnings(&loaded, &pair, &h.mesh),
+        None => gear_experiment::config::pair_warnings(&pair),
+    };
     if let Some(dir) = &args.out {
-        write_outputs(dir, &args, &results, &summary, &cfg, &origin)?;
-        text.push_str(&format!("wrote {}\n", dir.display()));
+        let dir = OutDir::create(dir)?;
+        write_outputs(&dir, &args, &results, &summary, &cfg, &origin)?;
+        text.push_str(&format!("wrote {}\n", dir.root().display()));
     }
-    Ok(Report::new(summary, text))
+    Ok(Report::new(summary, text).with_warnings(warnings))
 }
 
 fn write_outputs(
-    dir: &std::path::Path,
+    dir: &OutDir,
     args: &Args,
     results: &[StateResult],
     summary: &serde_json::Value,
@@ -196,9 +202,17 @@ fn write_outputs(
         "excitation_m",
     ];
     let mut single = Vec::new();
+    let mut used: Vec<String> = Vec::new();
     for r in results {
-        write_csv(
-            &dir.join(format!("gms-{}.csv", r.name)),
+        // State names come from the catalogue: made safe file names, and distinct.
+        let mut name = gear_experiment::write::safe_name(&r.name);
+        while used.iter().any(|u| u.eq_ignore_ascii_case(&name)) {
+            name.push('_');
+        }
+        used.push(name.clone());
+        csv_in(
+            dir,
+            &format!("gms-{name}.csv"),
             &header,
             r.rows.iter().cloned(),
         )?;
@@ -213,16 +227,18 @@ fn write_outputs(
                 (d, r.mesh.pair_stiffness(n, n as f64 + d))
             })
             .collect();
-        write_csv(
-            &dir.join(format!("single-pair-{}.csv", r.name)),
+        csv_in(
+            dir,
+            &format!("single-pair-{name}.csv"),
             &["cycles_from_engagement", "pair_stiffness_n_per_m"],
             pts.iter().map(|&(d, k)| vec![d, k]),
         )?;
         single.push((r.name.clone(), pts));
     }
-    write_json(&dir.join("summary.json"), summary)?;
-    write_json(
-        &dir.join("run.json"),
+    json_in(dir, "summary.json", summary)?;
+    json_in(
+        dir,
+        "run.json",
         &json!({
             "command": "stiffness",
             "config": origin,
@@ -272,7 +288,7 @@ fn write_outputs(
         },
     ];
     draw(
-        &dir.join(format!("gms-revolution.{}", args.format)),
+        &plot_in(dir, &format!("gms-revolution.{}", args.format))?,
         &gms,
         1200,
         450,
@@ -294,7 +310,7 @@ fn write_outputs(
         ..Panel::default()
     };
     draw(
-        &dir.join(format!("single-pair.{}", args.format)),
+        &plot_in(dir, &format!("single-pair.{}", args.format))?,
         &[pair_panel],
         1000,
         500,

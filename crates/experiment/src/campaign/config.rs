@@ -415,11 +415,21 @@ impl CampaignConfig {
         if problems.is_empty() {
             let keys: Vec<&String> = config.sweep.keys().collect();
             let lists: Vec<&Vec<toml::Value>> = config.sweep.values().collect();
-            let total: usize = lists.iter().map(|l| l.len()).product();
+            let total = lists
+                .iter()
+                .try_fold(1usize, |a, l| a.checked_mul(l.len()))
+                .unwrap_or(usize::MAX);
             if total > MAX_VARIANTS {
                 problems.push(Problem::new(
                     "sweep",
-                    format!("{total} variants: at most {MAX_VARIANTS} per campaign"),
+                    if total == usize::MAX {
+                        format!(
+                            "more than {} variants: at most {MAX_VARIANTS} per campaign",
+                            usize::MAX
+                        )
+                    } else {
+                        format!("{total} variants: at most {MAX_VARIANTS} per campaign")
+                    },
                 ));
             } else {
                 for index in 0..total {
@@ -484,63 +494,41 @@ impl CampaignConfig {
     }
 }
 
-/// Most samples (per channel) one simulated record may hold: 2·10^7 (400 s at 50 kHz; a
-/// record holds 8 such arrays, 1.3 GB).
-pub const MAX_SAMPLES_PER_RECORD: f64 = 2e7;
-/// Most integrator steps one case may take.
-pub const MAX_STEPS_PER_CASE: f64 = 2e9;
+pub use crate::bounds::{MAX_SAMPLES_PER_RECORD, MAX_STEPS_PER_RECORD as MAX_STEPS_PER_CASE};
 
-/// The work of one case of each speed of a variant, against the caps: samples, integrator
-/// steps, revolutions per block, and the gearmesh frequency against the Nyquist frequency.
+/// The work of one case of each speed of a variant, against the bounds of
+/// [`crate::bounds::work_problems`] (samples, integrator steps, gearmesh and tachometer
+/// against the Nyquist frequency: the same rule as `simulate`), and the revolutions per block.
 fn work_problems(c: &CampaignSection, v: &Variant) -> Vec<Problem> {
-    let mut out = Vec::new();
-    let sim = &v.model.simulation;
-    let fs = sim.sample_rate_hz;
-    let t = c.seconds_per_record + sim.transient_s;
+    use crate::bounds::Bound;
+    let mut out: Vec<Problem> = Vec::new();
     let tag = if v.assignments.is_empty() {
         String::new()
     } else {
         format!(" (variant {})", v.label())
     };
-    let samples = fs * t;
-    if !(samples <= MAX_SAMPLES_PER_RECORD) {
-        out.push(Problem::new(
-            "campaign.seconds_per_record",
-            format!(
-                "{} s + {} s transient at {fs} Hz is {samples:.3e} samples per record{tag}: at most {MAX_SAMPLES_PER_RECORD:e}",
-                c.seconds_per_record, sim.transient_s
-            ),
-        ));
-    }
-    let steps = match sim.solver {
-        gear_dynamics::SolverKind::Rk4 => t / sim.fixed_step_s,
-        gear_dynamics::SolverKind::Modal => t * fs.max(1.0 / sim.modal_step_s),
-        _ => t * fs,
-    };
-    if !(steps <= MAX_STEPS_PER_CASE) || !(steps <= sim.max_steps as f64) {
-        out.push(Problem::new(
-            "campaign.seconds_per_record",
-            format!(
-                "about {steps:.3e} integrator steps per record{tag}: at most {:.3e} (simulation.max_steps = {}, cap {MAX_STEPS_PER_CASE:e})",
-                MAX_STEPS_PER_CASE.min(sim.max_steps as f64),
-                sim.max_steps
-            ),
-        ));
-    }
     let Ok(pair) = v.model.gear.check() else {
         return out;
     };
-    let (zp, zg) = (f64::from(pair.pinion().teeth), f64::from(pair.gear().teeth));
+    let teeth = (pair.pinion().teeth, pair.gear().teeth);
+    let (zp, zg) = (f64::from(teeth.0), f64::from(teeth.1));
     for (i, &speed) in c.speeds_rps.iter().enumerate() {
-        let mesh_hz = speed * zp;
-        if mesh_hz > 0.45 * fs {
-            out.push(Problem::new(
-                format!("campaign.speeds_rps[{i}]"),
-                format!(
-                    "gearmesh at {mesh_hz:.4e} Hz is above 45 % of the {fs} Hz sample rate{tag} (Nyquist {}): the record would alias",
-                    fs / 2.0
-                ),
-            ));
+        let mut sim = v.model.simulation.clone();
+        sim.speed_rps = speed;
+        sim.duration_s = c.seconds_per_record;
+        for p in crate::bounds::work_problems(&sim, teeth) {
+            let key = match p.bound {
+                Bound::MeshNyquist => format!("campaign.speeds_rps[{i}]"),
+                Bound::TachNyquist => format!("campaign.speeds_rps[{i}] / {}", p.key),
+                _ if p.key == "simulation.duration_s" => "campaign.seconds_per_record".into(),
+                _ => p.key.to_string(),
+            };
+            // Samples and steps hardly depend on the speed: one problem per key.
+            if matches!(p.bound, Bound::Samples | Bound::Steps) && out.iter().any(|o| o.key == key)
+            {
+                continue;
+            }
+            out.push(Problem::new(key, format!("{}{tag}", p.message)));
         }
         let revs = c.seconds_per_record * speed * zp / zg;
         let need = c.revs_per_block.unwrap_or(1).max(1) as f64;

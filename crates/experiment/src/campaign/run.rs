@@ -76,6 +76,16 @@ impl RunOutcome {
     }
 }
 
+/// `key: message` of a failed case, the key written once: errors of the signal path already
+/// name the case (its key is the record's "file" name), and are not prefixed again.
+pub fn case_failure(key: &str, e: &dyn std::fmt::Display) -> String {
+    let msg = e.to_string();
+    match msg.strip_prefix(key) {
+        Some(rest) if rest.starts_with(": ") || rest.is_empty() => msg,
+        _ => format!("{key}: {msg}"),
+    }
+}
+
 /// Builds the scenario of every variant (meshes and models once per variant; faulty meshes
 /// once per (variant, state), on first use).
 pub fn scenarios(r: &Resolved) -> Result<Vec<Scenario>> {
@@ -189,7 +199,7 @@ pub fn run(
             Found::Corrupt(e) => {
                 outcome
                     .recomputed_corrupt
-                    .push(format!("{}: {e}", case.key()));
+                    .push(case_failure(&case.key(), &e));
                 todo.push(case);
             }
         }
@@ -205,7 +215,7 @@ pub fn run(
             }
             Err(e) => {
                 if let Ok(mut f) = failures.lock() {
-                    f.push(format!("{}: {e}", case.key()));
+                    f.push(case_failure(&case.key(), &e));
                 }
             }
         }
@@ -222,4 +232,40 @@ pub fn run(
         .count();
     outcome.wall_s = started.elapsed().as_secs_f64();
     Ok(outcome)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Reference: issue 13 quotes `v0/45rps/healthy/r007: v0/45rps/healthy/r007: tachometer …`;
+    /// the signal path names the case as the record's file, so the key must appear once.
+    #[test]
+    fn a_failed_case_names_its_key_once() {
+        let key = "v0/45rps/healthy/r007";
+        let inner = order_tracking::Error::NoPulses {
+            found: 0,
+            min: 2,
+            min_level: 0.0,
+            max_level: 0.0,
+        }
+        .in_file(std::path::Path::new(key));
+        let e = Error::from(inner);
+        let msg = case_failure(key, &e);
+        assert_eq!(msg.matches(key).count(), 1, "{msg}");
+        assert!(msg.starts_with(&format!("{key}: tachometer")), "{msg}");
+        assert_eq!(msg.matches("tachometer").count(), 1, "{msg}");
+        // An error that does not name the case gets the key in front.
+        let other = Error::NotFound {
+            what: "variant".into(),
+            name: "3".into(),
+            hint: String::new(),
+        };
+        assert_eq!(
+            case_failure(key, &other),
+            format!("{key}: variant \"3\" not found")
+        );
+        // A key that is only a prefix of the message's first word is not taken for it.
+        assert!(case_failure("v0/45rps/healthy/r00", &e).starts_with("v0/45rps/healthy/r00: v0/"));
+    }
 }

@@ -1,0 +1,245 @@
+//! Hardening of the write module and the campaign planner (issue 13): property tests feed
+//! random names to the writers and random values to the planner, and check that nothing is
+//! written outside the output folder, no temporary file stays, and nothing panics; plus the
+//! planted-symlink cases of the temporary files.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::{Path, PathBuf};
+
+use gear_experiment::campaign::config::{CampaignConfig, CampaignSection};
+use gear_experiment::campaign::plan::Plan;
+use gear_experiment::write::{self, OutDir, TEMP_SUFFIX};
+use proptest::prelude::*;
+
+/// A fresh sandbox folder; the output folder is `sandbox/out`.
+fn sandbox(name: &str) -> PathBuf {
+    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    let d = std::env::temp_dir().join(format!(
+        "gearlab-exp-harden-{}-{name}-{k}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Every path below `dir` (relative), symlinks not followed.
+fn tree(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            out.push(p.strip_prefix(dir).unwrap().to_path_buf());
+            if e.file_type().unwrap().is_dir() {
+                stack.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Names a hostile input could produce: dots, separators, absolute paths, control
+/// characters, long names, and ordinary text.
+fn hostile_name() -> impl Strategy<Value = String> {
+    prop_oneof![
+        Just(String::new()),
+        Just(".".to_string()),
+        Just("..".to_string()),
+        Just("...".to_string()),
+        Just("../x".to_string()),
+        Just("a/../../x".to_string()),
+        Just("/etc/passwd".to_string()),
+        Just("a/./b".to_string()),
+        Just("..\\..\\x".to_string()),
+        Just("a\0b".to_string()),
+        "[./\\\\a-z\u{0}-\u{1f}é:]{0,12}",
+        "[a-z./]{1,300}",
+        any::<String>(),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 192, ..ProptestConfig::default() })]
+
+    /// Any name given to `OutDir::write` is refused or lands inside the root; a name made
+    /// with `safe_name` is always accepted and lands directly in the root; no temporary file
+    /// remains and nothing appears beside the root.
+    #[test]
+    fn writes_stay_below_the_output_folder(names in proptest::collection::vec(hostile_name(), 1..6)) {
+        let sb = sandbox("names");
+        let out = OutDir::create(sb.join("out")).unwrap();
+        let root = out.root().canonicalize().unwrap();
+        for name in &names {
+            if let Ok(p) = out.write(name, b"x") {
+                let c = p.canonicalize().unwrap();
+                prop_assert!(c.starts_with(&root), "{name:?} -> {}", c.display());
+            }
+            let safe = write::safe_name(name);
+            prop_assert!(write::check_relative(Path::new(&safe)).is_ok(), "{name:?} -> {safe:?}");
+            let p = out.write(&safe, b"y");
+            prop_assert!(p.is_ok(), "{name:?} -> {safe:?}: {:?}", p.err());
+            let p = p.unwrap();
+            let c = p.canonicalize().unwrap();
+            prop_assert_eq!(c.parent().unwrap(), root.as_path());
+        }
+        let beside: Vec<PathBuf> = tree(&sb).into_iter().filter(|p| !p.starts_with("out")).collect();
+        prop_assert!(beside.is_empty(), "written outside: {beside:?}");
+        let temps: Vec<PathBuf> = tree(&sb)
+            .into_iter()
+            .filter(|p| p.to_string_lossy().ends_with(TEMP_SUFFIX))
+            .collect();
+        prop_assert!(temps.is_empty(), "temporary files left: {temps:?}");
+        let _ = std::fs::remove_dir_all(&sb);
+    }
+
+    /// Random campaign values (speeds including NaN, negative and huge ones, durations,
+    /// counts, blocks, unknown states, swept values) never make the planner panic; a campaign
+    /// it accepts has case keys that are safe relative paths (they name the output files).
+    #[test]
+    fn the_planner_never_panics_and_its_keys_stay_inside(
+        speeds in proptest::collection::vec(
+            prop_oneof![Just(f64::NAN), Just(-1.0), Just(0.0), Just(1e300), Just(45.0), 1e-3..1e4f64],
+            0..4,
+        ),
+        seconds in prop_oneof![Just(f64::INFINITY), Just(-1.0), Just(1e9), 1e-4..2.0f64],
+        records in 0usize..5,
+        healthy in 0usize..6,
+        revs in prop_oneof![Just(None), Just(Some(0usize)), (1usize..5).prop_map(Some), Just(Some(usize::MAX))],
+        states in prop_oneof![
+            Just(None),
+            Just(Some(vec!["healthy".to_string(), "BT3".to_string()])),
+            proptest::collection::vec(hostile_name(), 0..3).prop_map(Some),
+        ],
+        sweep_len in 0usize..4,
+        snr in prop_oneof![Just(f64::NAN), -50.0..80.0f64],
+        fraction in prop_oneof![Just(0.0), Just(1.0), 0.01..0.99f64],
+    ) {
+        let mut sweep = std::collections::BTreeMap::new();
+        if sweep_len > 0 {
+            sweep.insert(
+                "simulation.snr_db".to_string(),
+                (0..sweep_len).map(|i| toml::Value::Float(snr + i as f64)).collect(),
+            );
+        }
+        let cfg = CampaignConfig {
+            campaign: CampaignSection {
+                name: "prop".into(),
+                model_config: None,
+                catalogue: None,
+                speeds_rps: speeds,
+                states,
+                records_per_state: records,
+                healthy_records: healthy,
+                seconds_per_record: seconds,
+                revs_per_block: revs,
+                seed: 7,
+                train_fraction: fraction,
+                channel: "vertical".into(),
+            },
+            overrides: Default::default(),
+            sweep,
+        };
+        if let Ok(r) = cfg.resolve_with("prop.toml", None) {
+            let plan = Plan::new(&r);
+            for case in plan.iter().take(64) {
+                let key = case.key();
+                prop_assert!(write::check_relative(Path::new(&key)).is_ok(), "{key:?}");
+                for rel in [format!("cases/{key}.json"), format!("cases/{key}.sa.npy")] {
+                    prop_assert!(write::check_relative(Path::new(&rel)).is_ok(), "{rel:?}");
+                }
+            }
+        }
+    }
+}
+
+/// Issue 13: temporary files were `DIR/.<name>.<pid>.tmp`, opened without exclusive create, so
+/// a symlink planted at that name made gearlab overwrite what it points to. Reference: a
+/// victim file outside the output folder, and symlinks to it at the old predictable name and
+/// at the final name; after the write the victim is unchanged and the final name is a plain
+/// file.
+#[test]
+fn a_planted_symlink_at_a_temporary_name_is_not_followed() {
+    let sb = sandbox("symlink");
+    let victim = sb.join("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    let out = OutDir::create(sb.join("out")).unwrap();
+    let pid = std::process::id();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::symlink;
+        symlink(&victim, out.root().join(format!(".data.json.{pid}.tmp"))).unwrap();
+        symlink(&victim, out.root().join(".data.json.tmp")).unwrap();
+        symlink(&victim, out.root().join("final.json")).unwrap();
+    }
+    out.write("data.json", b"new").unwrap();
+    out.write("final.json", b"new").unwrap();
+    write::write_atomic(&out.root().join("direct.json"), b"new").unwrap();
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+    let final_meta = std::fs::symlink_metadata(out.root().join("final.json")).unwrap();
+    assert!(
+        final_meta.file_type().is_file(),
+        "the rename replaces the link"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.root().join("final.json")).unwrap(),
+        "new"
+    );
+    let _ = std::fs::remove_dir_all(&sb);
+}
+
+/// A symlinked subfolder pointing outside the root is refused, not written through.
+#[cfg(unix)]
+#[test]
+fn a_symlinked_subfolder_pointing_outside_is_refused() {
+    let sb = sandbox("subfolder");
+    let elsewhere = sb.join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    let out = OutDir::create(sb.join("out")).unwrap();
+    std::os::unix::fs::symlink(&elsewhere, out.root().join("sub")).unwrap();
+    let err = out.write("sub/x.json", b"x").unwrap_err().to_string();
+    assert!(err.contains("outside"), "{err}");
+    assert!(tree(&elsewhere).is_empty());
+    assert!(out.sub("sub").is_err());
+    let _ = std::fs::remove_dir_all(&sb);
+}
+
+/// Every error path removes its temporary file: a stream dropped before commit, a rename onto
+/// a folder, and `write_atomic` onto a folder (refused before anything is created); an empty
+/// output folder path is refused.
+#[test]
+fn error_paths_leave_no_temporary_file() {
+    let sb = sandbox("errors");
+    let out = OutDir::create(sb.join("out")).unwrap();
+    {
+        let mut s = out.stream("dropped.csv").unwrap();
+        s.write_all(b"half a table").unwrap();
+    }
+    std::fs::create_dir_all(out.root().join("taken/inner")).unwrap();
+    let mut s = out.stream("taken").unwrap();
+    s.write_all(b"x").unwrap();
+    let err = s.commit().unwrap_err().to_string();
+    assert!(err.contains("taken"), "{err}");
+    let err = write::write_atomic(&out.root().join("taken"), b"x")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("is a folder"), "{err}");
+    let left: Vec<PathBuf> = tree(&sb)
+        .into_iter()
+        .filter(|p| p.to_string_lossy().contains("tmp"))
+        .collect();
+    assert!(left.is_empty(), "temporary files left: {left:?}");
+    assert!(!out.root().join("dropped.csv").exists());
+    assert!(OutDir::create("").is_err());
+    // Stale temporaries of a killed run are removed by the next one.
+    std::fs::write(
+        out.root().join(format!(".a.json.0123{TEMP_SUFFIX}")),
+        b"old",
+    )
+    .unwrap();
+    assert_eq!(write::clean_stale_temps(out.root()).unwrap(), 1);
+    let _ = std::fs::remove_dir_all(&sb);
+}
