@@ -2,7 +2,8 @@
 //! bounded time (libFuzzer `-max_total_time`), at low priority (`nice -n 10`), and prints the
 //! executions and the outcome per target. Not part of `ci`.
 //!
-//! The machine has only a stable toolchain: the run sets `RUSTC_BOOTSTRAP=1` so cargo-fuzz's
+//! cargo-fuzz is installed from the registry when missing (`cargo install cargo-fuzz
+//! --locked`; the error says how when that fails). The run sets `RUSTC_BOOTSTRAP=1` so cargo-fuzz's
 //! nightly flags (`-Zsanitizer=address`) are accepted. Seeds come from `fuzz/seeds/<target>/`
 //! (committed) and the working corpus grows in `fuzz/corpus/<target>/` (ignored). A crashing
 //! input is copied to `fuzz/regressions/<target>/`, to be turned into a `#[test]` in the
@@ -14,7 +15,13 @@ use std::process::{Command, Stdio};
 use crate::root;
 
 /// The fuzz targets (binaries of `fuzz/Cargo.toml`).
-pub const TARGETS: [&str; 4] = ["config_toml", "text_table", "file_readers", "tacho"];
+pub const TARGETS: [&str; 5] = [
+    "config_toml",
+    "text_table",
+    "file_readers",
+    "tacho",
+    "loaders",
+];
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -51,6 +58,7 @@ pub fn run(opts: Options) -> Result<(), String> {
         }
         opts.targets.clone()
     };
+    ensure_cargo_fuzz()?;
     let fuzz = root().join("fuzz");
     let mut outcomes = Vec::new();
     for t in &targets {
@@ -149,6 +157,36 @@ pub fn run(opts: Options) -> Result<(), String> {
         Ok(())
     } else {
         Err(format!("fuzz: {bad} target(s) crashed or failed"))
+    }
+}
+
+/// cargo-fuzz present, or installed now from the registry (`cargo install cargo-fuzz
+/// --locked`); when the install fails too, the error says how to do it by hand.
+fn ensure_cargo_fuzz() -> Result<(), String> {
+    let present = || {
+        Command::new("cargo")
+            .args(["fuzz", "--version"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success())
+    };
+    if present() {
+        return Ok(());
+    }
+    eprintln!("xtask fuzz: cargo-fuzz is missing; installing it (cargo install cargo-fuzz --locked)");
+    let installed = Command::new("cargo")
+        .args(["install", "cargo-fuzz", "--locked"])
+        .status()
+        .is_ok_and(|s| s.success());
+    if installed && present() {
+        Ok(())
+    } else {
+        Err("cargo-fuzz is not installed and `cargo install cargo-fuzz --locked` failed: \
+             install it by hand (it needs network access to crates.io), then rerun; the \
+             targets build on stable with RUSTC_BOOTSTRAP=1 (set by this task) or on a nightly \
+             toolchain (`cargo +nightly fuzz run TARGET`)"
+            .to_string())
     }
 }
 

@@ -47,7 +47,13 @@ pub fn emit(json: bool, report: &Report) {
     let res = if json {
         let mut value = report.json.clone();
         if let Some(obj) = value.as_object_mut() {
-            obj.insert("warnings".into(), serde_json::json!(report.warnings));
+            // A command that already lists warnings of its own keeps them, ours follow.
+            let entry = obj
+                .entry("warnings")
+                .or_insert_with(|| serde_json::Value::Array(Vec::new()));
+            if let Some(list) = entry.as_array_mut() {
+                list.extend(report.warnings.iter().map(|w| serde_json::json!(w)));
+            }
         }
         writeln!(out, "{value}")
     } else {

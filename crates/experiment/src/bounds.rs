@@ -186,7 +186,13 @@ mod tests {
             ["simulation.speed_rps", "simulation.tach_pulses_per_rev"]
         );
         let mut s = ok.clone();
-        s.speed_rps = 1e5;
+        s.speed_rps = 1e5; // 1.8 MHz mesh at 50 kHz; 10^5 pulses/s above 25 kHz too
+        assert_eq!(
+            keys(&s),
+            ["simulation.speed_rps", "simulation.tach_pulses_per_rev"]
+        );
+        let mut s = ok.clone();
+        s.speed_rps = 1000.0; // 23 kHz mesh > 22.5 kHz; 1000 pulses/s are fine
         assert_eq!(keys(&s), ["simulation.speed_rps"]);
         let mut s = ok.clone();
         s.sample_rate_hz = 10.0;
