@@ -139,6 +139,8 @@ proptest! {
                 seed: 7,
                 train_fraction: fraction,
                 channel: "vertical".into(),
+                detectors: vec!["traditional".into(), "sensitive".into()],
+                keep_records: false,
             },
             overrides: Default::default(),
             sweep,
