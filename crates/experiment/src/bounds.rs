@@ -69,6 +69,12 @@ pub fn estimated_steps(sim: &SimulationParams, pinion_teeth: u32) -> f64 {
     }
 }
 
+/// `x ≤ limit`, false for NaN.
+fn within(x: f64, limit: f64) -> bool {
+    x.partial_cmp(&limit)
+        .is_some_and(|o| o != std::cmp::Ordering::Greater)
+}
+
 /// Every bound the record of `sim` breaks, for a pair of `teeth = (pinion, gear)`. The
 /// values of `sim` are assumed to have passed `SimulationParams::validate` (positive and
 /// finite); non-finite products are reported as breaking their bound.
@@ -78,7 +84,7 @@ pub fn work_problems(sim: &SimulationParams, teeth: (u32, u32)) -> Vec<WorkProbl
     let fs = sim.sample_rate_hz;
     let t = sim.duration_s + sim.transient_s;
     let samples = fs * t;
-    if !(samples <= MAX_SAMPLES_PER_RECORD) {
+    if !within(samples, MAX_SAMPLES_PER_RECORD) {
         out.push(WorkProblem {
             bound: Bound::Samples,
             key: if sim.transient_s > sim.duration_s {
@@ -94,19 +100,19 @@ pub fn work_problems(sim: &SimulationParams, teeth: (u32, u32)) -> Vec<WorkProbl
     }
     let steps = estimated_steps(sim, teeth.0);
     let cap = MAX_STEPS_PER_RECORD.min(sim.max_steps as f64);
-    if !(steps <= cap) {
+    if !within(steps, cap) {
         let (key, how) = match sim.solver {
             SolverKind::Rk4 => (
                 "simulation.fixed_step_s",
                 format!(
-                    "(duration_s + transient_s) / fixed_step_s = {t} s / {} s",
+                    "(duration_s + transient_s) / fixed_step_s = {t} s / {:e} s",
                     sim.fixed_step_s
                 ),
             ),
             SolverKind::Modal => (
                 "simulation.modal_step_s",
                 format!(
-                    "{t} s at {fs} Hz with steps of at most modal_step_s = {} s",
+                    "{t} s at {fs} Hz with steps of at most modal_step_s = {:e} s",
                     sim.modal_step_s
                 ),
             ),
@@ -130,7 +136,7 @@ pub fn work_problems(sim: &SimulationParams, teeth: (u32, u32)) -> Vec<WorkProbl
         });
     }
     let mesh_hz = sim.speed_rps * zp;
-    if !(mesh_hz <= MAX_MESH_FRACTION * fs) {
+    if !within(mesh_hz, MAX_MESH_FRACTION * fs) {
         out.push(WorkProblem {
             bound: Bound::MeshNyquist,
             key: "simulation.speed_rps",
@@ -148,7 +154,7 @@ pub fn work_problems(sim: &SimulationParams, teeth: (u32, u32)) -> Vec<WorkProbl
         Shaft::Output => sim.speed_rps * zp / zg,
     };
     let pulse_hz = f64::from(sim.tach_pulses_per_rev) * shaft_rps;
-    if !(pulse_hz <= 0.5 * fs) {
+    if !within(pulse_hz, 0.5 * fs) {
         out.push(WorkProblem {
             bound: Bound::TachNyquist,
             key: "simulation.tach_pulses_per_rev",

@@ -295,9 +295,9 @@ impl CampaignConfig {
         if !c.detectors.is_empty() {
             let known = feature_names(35);
             for (i, d) in c.detectors.iter().enumerate() {
-                if d != "traditional"
+                if (d.starts_with("seg") || !known.contains(d))
                     && d != "sensitive"
-                    && !(known.contains(d) && !d.starts_with("seg"))
+                    && d != "traditional"
                 {
                     let classic: Vec<&str> = known
                         .iter()
