@@ -372,6 +372,10 @@ fn simulate_work_is_bounded_before_it_starts() {
         (vec![p(&rk4)], "simulation.fixed_step_s"),
         (vec![p(&slow_rate)], "alias"),
         (vec![p(&tach)], "simulation.tach_pulses_per_rev"),
+        (
+            vec!["--seconds".into(), "1e-9".into()],
+            "recorded samples: at least 4",
+        ),
     ];
     for (extra, needle) in cases {
         let out = d.join("out");
@@ -387,7 +391,10 @@ fn simulate_work_is_bounded_before_it_starts() {
         let msg = r.error(1);
         assert!(msg.contains(needle), "{extra:?}: {needle:?} not in {msg}");
         assert!(
-            msg.contains("at most") || msg.contains("Nyquist") || msg.contains("half of"),
+            msg.contains("at most")
+                || msg.contains("at least")
+                || msg.contains("Nyquist")
+                || msg.contains("half of"),
             "{extra:?}: no limit named: {msg}"
         );
         assert!(!out.exists(), "{extra:?}: output written despite {msg}");
@@ -577,4 +584,37 @@ fn state_names_from_a_catalogue_stay_below_the_plot_folder() {
         assert!(r.error(1).contains("evil"));
     }
     let _ = std::fs::remove_dir_all(&d);
+}
+
+/// `geometry --slices 1000000000` and `faults --slices 100000 --heights 100000` aborted
+/// (exit 134, "memory allocation of 8000000000 bytes failed"). Now refused, naming the
+/// option and the limit (the stiffness model's own `slices` bound, 1..=10000).
+#[test]
+fn geometry_and_fault_grids_are_bounded() {
+    let cases: [(&[&str], &str); 3] = [
+        (
+            &["--json", "geometry", "--slices", "1000000000"],
+            "--slices 1000000000: must be in 1..=10000",
+        ),
+        (
+            &["--json", "faults", "--slices", "100000"],
+            "--slices 100000: must be in 1..=10000",
+        ),
+        (
+            &[
+                "--json",
+                "faults",
+                "--slices",
+                "10000",
+                "--heights",
+                "10000",
+            ],
+            "at most 10000000",
+        ),
+    ];
+    for (args, needle) in cases {
+        let r = run_in(&repo(""), args, Duration::from_secs(60));
+        let msg = r.error(1);
+        assert!(msg.contains(needle), "{args:?}: {msg}");
+    }
 }

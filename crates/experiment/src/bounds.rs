@@ -3,7 +3,7 @@
 //! ([`crate::campaign::CampaignConfig::resolve_with`]).
 //!
 //! - **samples** per channel, `(duration_s + transient_s) × sample_rate_hz`, at most
-//!   [`MAX_SAMPLES_PER_RECORD`];
+//!   [`MAX_SAMPLES_PER_RECORD`], and at least [`MIN_SAMPLES_PER_RECORD`] recorded;
 //! - **integrator steps** per record (an estimate from below, see [`estimated_steps`]), at
 //!   most [`MAX_STEPS_PER_RECORD`] and `simulation.max_steps`;
 //! - the **gearmesh frequency** `speed_rps × teeth_pinion` below 45 % of the sample rate (the
@@ -19,6 +19,8 @@ use gear_dynamics::{Shaft, SimulationParams, SolverKind};
 pub const MAX_SAMPLES_PER_RECORD: f64 = 2e7;
 /// Most integrator steps one record may take.
 pub const MAX_STEPS_PER_RECORD: f64 = 2e9;
+/// Fewest recorded samples (per channel) of a record.
+pub const MIN_SAMPLES_PER_RECORD: f64 = 4.0;
 /// Highest gearmesh frequency, as a fraction of the sample rate.
 pub const MAX_MESH_FRACTION: f64 = 0.45;
 
@@ -27,6 +29,8 @@ pub const MAX_MESH_FRACTION: f64 = 0.45;
 pub enum Bound {
     /// Samples per channel.
     Samples,
+    /// Too few recorded samples to analyse (fewer than [`MIN_SAMPLES_PER_RECORD`]).
+    TooShort,
     /// Integrator steps.
     Steps,
     /// Gearmesh frequency against the Nyquist frequency.
@@ -95,6 +99,17 @@ pub fn work_problems(sim: &SimulationParams, teeth: (u32, u32)) -> Vec<WorkProbl
             message: format!(
                 "(duration_s + transient_s) × sample_rate_hz = ({} s + {} s) × {fs} Hz = {samples:.3e} samples per channel: at most {MAX_SAMPLES_PER_RECORD:e}",
                 sim.duration_s, sim.transient_s
+            ),
+        });
+    }
+    let recorded = fs * sim.duration_s;
+    if !within(MIN_SAMPLES_PER_RECORD, recorded) {
+        out.push(WorkProblem {
+            bound: Bound::TooShort,
+            key: "simulation.duration_s",
+            message: format!(
+                "duration_s × sample_rate_hz = {} s × {fs} Hz = {recorded:.3e} recorded samples: at least {MIN_SAMPLES_PER_RECORD}",
+                sim.duration_s
             ),
         });
     }
@@ -213,6 +228,9 @@ mod tests {
         s.solver = SolverKind::Rk4;
         s.fixed_step_s = 1e-12;
         assert_eq!(keys(&s), ["simulation.fixed_step_s"]);
+        let mut s = ok.clone();
+        s.duration_s = 1e-9; // 5e-5 samples at 50 kHz
+        assert_eq!(keys(&s), ["simulation.duration_s"]);
         let mut s = ok.clone();
         s.tach_pulses_per_rev = 1_000_000_000;
         assert_eq!(keys(&s), ["simulation.tach_pulses_per_rev"]);

@@ -37,6 +37,9 @@ pub struct Args {
     pub heights: usize,
 }
 
+/// Most cells of the mask grid (`--slices × --heights`).
+const MAX_GRID_CELLS: usize = 10_000_000;
+
 const PRESENT: RGBColor = RGBColor(0, 114, 178);
 const REMOVED: RGBColor = RGBColor(213, 94, 0);
 
@@ -73,6 +76,21 @@ fn mask_panel(title: String, grid: &ToothGrid, mask: &DamageMask) -> Panel {
 
 /// Runs the subcommand.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
+    // Bounds of the mask grid, checked before it is allocated: each side as the stiffness
+    // model's `slices` (1..=10000), and at most 10^7 cells.
+    for (flag, n) in [("--slices", args.slices), ("--heights", args.heights)] {
+        if !(1..=10_000).contains(&n) {
+            anyhow::bail!("{flag} {n}: must be in 1..=10000");
+        }
+    }
+    if args.slices * args.heights > MAX_GRID_CELLS {
+        anyhow::bail!(
+            "--slices {} × --heights {} = {} cells: at most {MAX_GRID_CELLS}",
+            args.slices,
+            args.heights,
+            args.slices * args.heights
+        );
+    }
     let cat = match &args.catalogue {
         Some(p) => FaultCatalogue::load(p)?,
         None => FaultCatalogue::embedded()?,

@@ -129,6 +129,11 @@ fn profile_panels(pair: &GearPair) -> Vec<Panel> {
 
 /// Runs the subcommand.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
+    // The same bound as the stiffness model's `slices` (mesh-stiffness), checked before the
+    // slice table is allocated.
+    if !(1..=10_000).contains(&args.slices) {
+        anyhow::bail!("--slices {}: must be in 1..=10000", args.slices);
+    }
     let (pair, origin) = load_pair(args.config.as_deref())?;
     let mut j = geometry_json(&pair, args.slices)?;
     if let Some(m) = j.as_object_mut() {

@@ -593,7 +593,8 @@ fn work_problems(c: &CampaignSection, v: &Variant) -> Vec<Problem> {
                 _ => p.key.to_string(),
             };
             // Samples and steps hardly depend on the speed: one problem per key.
-            if matches!(p.bound, Bound::Samples | Bound::Steps) && out.iter().any(|o| o.key == key)
+            if matches!(p.bound, Bound::Samples | Bound::Steps | Bound::TooShort)
+                && out.iter().any(|o| o.key == key)
             {
                 continue;
             }
