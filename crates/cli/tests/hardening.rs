@@ -618,3 +618,37 @@ fn geometry_and_fault_grids_are_bounded() {
         assert!(msg.contains(needle), "{args:?}: {msg}");
     }
 }
+
+/// A device or a folder given as a config (`simulate /dev/zero`, `catalogue = "/dev/zero"`)
+/// was read without end (memory exhausted). Config files are now read only when regular and
+/// at most 16 MiB.
+#[cfg(unix)]
+#[test]
+fn a_device_or_folder_as_config_is_refused_before_reading() {
+    let d = tmp("device");
+    let cfg = model_with(
+        &d,
+        "devcat.toml",
+        &[("[gear]", "catalogue = \"/dev/zero\"\n[gear]")],
+    );
+    let cases: [(Vec<&str>, &str); 3] = [
+        (
+            vec!["--json", "geometry", "/dev/zero"],
+            "/dev/zero: not a regular file",
+        ),
+        (
+            vec!["--json", "simulate", cfg.to_str().unwrap(), "--out", "o"],
+            "/dev/zero: not a regular file",
+        ),
+        (
+            vec!["--json", "experiment", "/tmp", "--dry-run"],
+            "/tmp: not a regular file",
+        ),
+    ];
+    for (args, needle) in cases {
+        let r = run_in(&d, &args, Duration::from_secs(60));
+        let msg = r.error(1);
+        assert!(msg.contains(needle), "{args:?}: {msg}");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}

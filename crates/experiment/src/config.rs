@@ -15,9 +15,41 @@ pub const DEFAULT_MODEL: (&str, &str) = (
     include_str!("../configs/paper-helical.toml"),
 );
 
-/// Reads a text file, naming it in the error.
+/// Largest config, catalogue or campaign file read (16 MiB; the shipped ones are a few kB).
+pub const MAX_CONFIG_BYTES: u64 = 16 << 20;
+
+/// Reads a text file (a config, catalogue or campaign), naming it in the error. Only regular
+/// files of at most [`MAX_CONFIG_BYTES`] are read: a folder, a device (`/dev/zero`) or a
+/// huge file is refused before it is read.
 pub fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| Error::io("reading", path, e))
+    use std::io::Read as _;
+    let file = std::fs::File::open(path).map_err(|e| Error::io("reading", path, e))?;
+    let meta = file.metadata().map_err(|e| Error::io("reading", path, e))?;
+    let refuse = |reason: String| Error::Store {
+        path: path.to_path_buf(),
+        message: reason,
+    };
+    if !meta.is_file() {
+        return Err(refuse(
+            "not a regular file (a folder or a device): give a config file".into(),
+        ));
+    }
+    if meta.len() > MAX_CONFIG_BYTES {
+        return Err(refuse(format!(
+            "{} bytes: a config file holds at most {MAX_CONFIG_BYTES} bytes",
+            meta.len()
+        )));
+    }
+    let mut text = String::new();
+    file.take(MAX_CONFIG_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(|e| Error::io("reading", path, e))?;
+    if text.len() as u64 > MAX_CONFIG_BYTES {
+        return Err(refuse(format!(
+            "more than {MAX_CONFIG_BYTES} bytes: a config file holds at most that"
+        )));
+    }
+    Ok(text)
 }
 
 /// Parses `text` (named `origin` in errors) as `T`; toml's messages carry line, column and key.

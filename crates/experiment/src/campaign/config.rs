@@ -202,13 +202,10 @@ impl CampaignConfig {
             Some(p) => {
                 let full = join(p);
                 let dir = full.parent().map(Path::to_path_buf);
-                match std::fs::read_to_string(&full) {
+                match crate::config::read_text(&full) {
                     Ok(t) => (t, full.display().to_string(), dir),
                     Err(e) => {
-                        problems.push(Problem::new(
-                            "campaign.model_config",
-                            format!("cannot read {}: {e}", full.display()),
-                        ));
+                        problems.push(Problem::new("campaign.model_config", e.to_string()));
                         (String::new(), full.display().to_string(), dir)
                     }
                 }
