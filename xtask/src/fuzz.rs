@@ -174,7 +174,9 @@ fn ensure_cargo_fuzz() -> Result<(), String> {
     if present() {
         return Ok(());
     }
-    eprintln!("xtask fuzz: cargo-fuzz is missing; installing it (cargo install cargo-fuzz --locked)");
+    eprintln!(
+        "xtask fuzz: cargo-fuzz is missing; installing it (cargo install cargo-fuzz --locked)"
+    );
     let installed = Command::new("cargo")
         .args(["install", "cargo-fuzz", "--locked"])
         .status()
@@ -182,11 +184,13 @@ fn ensure_cargo_fuzz() -> Result<(), String> {
     if installed && present() {
         Ok(())
     } else {
-        Err("cargo-fuzz is not installed and `cargo install cargo-fuzz --locked` failed: \
+        Err(
+            "cargo-fuzz is not installed and `cargo install cargo-fuzz --locked` failed: \
              install it by hand (it needs network access to crates.io), then rerun; the \
              targets build on stable with RUSTC_BOOTSTRAP=1 (set by this task) or on a nightly \
              toolchain (`cargo +nightly fuzz run TARGET`)"
-            .to_string())
+                .to_string(),
+        )
     }
 }
 
