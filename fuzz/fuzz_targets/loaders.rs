@@ -27,9 +27,7 @@ fuzz_target!(|data: &[u8]| {
         let _ = gear_experiment::bounds::work_problems(&m.config.simulation, teeth);
         let _ = gear_experiment::config::pair_warnings(&pair);
     }
-    if let Ok(mut c) =
-        toml::from_str::<gear_experiment::campaign::config::CampaignConfig>(text)
-    {
+    if let Ok(mut c) = toml::from_str::<gear_experiment::campaign::config::CampaignConfig>(text) {
         c.campaign.model_config = None;
         c.campaign.catalogue = None;
         c.overrides.remove("catalogue");
