@@ -15,11 +15,14 @@ use std::process::{Command, Stdio};
 use crate::root;
 
 /// The fuzz targets (binaries of `fuzz/Cargo.toml`).
-pub const TARGETS: [&str; 5] = [
+pub const TARGETS: [&str; 8] = [
     "config_toml",
     "text_table",
     "file_readers",
     "tacho",
+    "mat",
+    "tdms",
+    "uff",
     "loaders",
 ];
 

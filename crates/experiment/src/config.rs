@@ -110,11 +110,11 @@ impl ModelConfig {
             Err(GeomError::Invalid(list)) => {
                 for p in list {
                     let line = text.and_then(|t| key_line(t, "gear", &p.field));
-                    let msg = match line {
-                        Some(l) => format!("(line {l}) {}", p.message),
-                        None => p.message.clone(),
+                    let key = match line {
+                        Some(l) => format!("gear.{} (line {l})", p.field),
+                        None => format!("gear.{}", p.field),
                     };
-                    problems.push(Problem::new(format!("gear.{}", p.field), msg));
+                    problems.push(Problem::new(key, p.message.clone()));
                 }
             }
             Err(e) => problems.push(Problem::new("gear", e.to_string())),
@@ -193,9 +193,14 @@ impl CatalogueSource {
         Ok(FaultCatalogue::from_toml_str(&self.origin, &self.text)?)
     }
 
-    /// A stable hash of the catalogue's content (FNV-1a 64 of its text, hex).
+    /// A stable hash of the catalogue's content (hex): gear-geom's canonical content hash, so
+    /// comments and layout do not count and every value does (FNV-1a of the text for a text
+    /// that does not parse).
     pub fn hash(&self) -> String {
-        format!("{:016x}", crate::hash::fnv1a(self.text.as_bytes()))
+        match self.parse() {
+            Ok(c) => format!("{:016x}", c.content_hash()),
+            Err(_) => format!("{:016x}", crate::hash::fnv1a(self.text.as_bytes())),
+        }
     }
 }
 
@@ -305,11 +310,11 @@ pub fn load_pair(path: Option<&Path>) -> Result<(GearPair, String)> {
             problems: list
                 .iter()
                 .map(|p| {
-                    let msg = match key_line(&text, "gear", &p.field) {
-                        Some(l) => format!("(line {l}) {}", p.message),
-                        None => p.message.clone(),
+                    let key = match key_line(&text, "gear", &p.field) {
+                        Some(l) => format!("gear.{} (line {l})", p.field),
+                        None => format!("gear.{}", p.field),
                     };
-                    Problem::new(format!("gear.{}", p.field), msg)
+                    Problem::new(key, p.message.clone())
                 })
                 .collect(),
         }),

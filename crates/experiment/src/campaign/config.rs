@@ -292,10 +292,8 @@ impl CampaignConfig {
         if !c.detectors.is_empty() {
             let known = feature_names(35);
             for (i, d) in c.detectors.iter().enumerate() {
-                if (d.starts_with("seg") || !known.contains(d))
-                    && d != "sensitive"
-                    && d != "traditional"
-                {
+                let classic = known.contains(d) && !d.starts_with("seg");
+                if d != "traditional" && d != "sensitive" && !classic {
                     let classic: Vec<&str> = known
                         .iter()
                         .filter(|n| !n.starts_with("seg"))
