@@ -212,26 +212,33 @@ macro_rules! render {
             .and_then(|e| e.to_str())
             .unwrap_or("")
             .to_ascii_lowercase();
-        let tmp = tmp_path(path, &ext);
-        match ext.as_str() {
-            "svg" => {
+        if ext != "svg" && ext != "png" {
+            return Err(anyhow!(
+                "plot {}: unknown format {ext:?} (use .svg or .png)",
+                path.display()
+            ));
+        }
+        let tmp = gear_experiment::write::reserve_temp(path, &ext)?;
+        let drawn = (|| -> anyhow::Result<()> {
+            if ext == "svg" {
                 let root = SVGBackend::new(&tmp, $size).into_drawing_area();
                 $f(&root, $($arg),*)?;
-                root.present().map_err(|e| anyhow!("{e}"))?;
-            }
-            "png" => {
+                root.present().map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
+            } else {
                 let root = BitMapBackend::new(&tmp, $size).into_drawing_area();
                 $f(&root, $($arg),*)?;
-                root.present().map_err(|e| anyhow!("{e}"))?;
+                root.present().map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
             }
-            other => {
-                return Err(anyhow!(
-                    "plot {}: unknown format {other:?} (use .svg or .png)",
-                    path.display()
-                ));
-            }
+            Ok(())
+        })();
+        if let Err(e) = drawn {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(e);
         }
-        std::fs::rename(&tmp, path).with_context(|| format!("renaming {}", tmp.display()))?;
+        if let Err(e) = std::fs::rename(&tmp, path) {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(e).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()));
+        }
         Ok(())
     }};
 }
@@ -291,11 +298,6 @@ fn grid_on<DB: DrawingBackend>(
 
 /// A temporary sibling of `path` that keeps its extension (the PNG encoder picks the format
 /// from it): `dir/.name.tmp.png`.
-fn tmp_path(path: &Path, ext: &str) -> std::path::PathBuf {
-    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("plot");
-    path.with_file_name(format!(".{stem}.{}.tmp.{ext}", std::process::id()))
-}
-
 fn finite_range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in vals.filter(|v| v.is_finite() && (!log || *v > 0.0)) {

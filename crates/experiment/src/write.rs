@@ -352,6 +352,39 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     }))
 }
 
+/// Reserves an exclusive temporary file beside `path` for a writer that must open the file by
+/// name and needs its extension (a plot backend): `.<stem>.<random>.gearlab-tmp.<ext>`,
+/// created with `create_new` (a planted file or symlink at that name is never followed).
+/// The caller renames it over `path` or removes it.
+pub fn reserve_temp(path: &Path, ext: &str) -> Result<PathBuf> {
+    let stem = path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("file");
+    let mut last = None;
+    for _ in 0..16 {
+        let tmp = path.with_file_name(format!(
+            ".{stem}.{:016x}{TEMP_SUFFIX}.{ext}",
+            random_suffix()
+        ));
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+        {
+            Ok(_) => return Ok(tmp),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                last = Some(Error::io("creating", &tmp, e));
+            }
+            Err(e) => return Err(Error::io("creating", &tmp, e)),
+        }
+    }
+    Err(last.unwrap_or_else(|| Error::UnsafePath {
+        path: path.to_path_buf(),
+        reason: "could not create a unique temporary file".into(),
+    }))
+}
+
 /// Removes every `*.gearlab-tmp` file below `dir` (left by a killed or failed earlier run);
 /// returns how many. Call it only while holding the folder's lock (or on a folder no other
 /// gearlab process writes to).
@@ -370,7 +403,7 @@ pub fn clean_stale_temps(dir: &Path) -> Result<usize> {
             } else if ft.is_file()
                 && p.file_name()
                     .and_then(|n| n.to_str())
-                    .is_some_and(|n| n.ends_with(TEMP_SUFFIX))
+                    .is_some_and(|n| n.ends_with(TEMP_SUFFIX) || n.contains(".gearlab-tmp."))
             {
                 std::fs::remove_file(&p).map_err(|e| Error::io("removing", &p, e))?;
                 removed += 1;

@@ -38,6 +38,9 @@ pub struct Args {
     pub heights: Option<usize>,
 }
 
+/// Most cells of the mask grid (`--slices × --heights`).
+const MAX_GRID_CELLS: usize = 10_000_000;
+
 const PRESENT: RGBColor = RGBColor(0, 114, 178);
 const REMOVED: RGBColor = RGBColor(213, 94, 0);
 
@@ -74,6 +77,21 @@ fn mask_panel(title: String, grid: &ToothGrid, mask: &DamageMask) -> Panel {
 
 /// Runs the subcommand.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
+    // Bounds of the mask grid, checked before it is allocated: each side as the stiffness
+    // model's `slices` (1..=10000), and at most 10^7 cells.
+    for (flag, n) in [("--slices", args.slices), ("--heights", args.heights)] {
+        if !(1..=10_000).contains(&n) {
+            anyhow::bail!("{flag} {n}: must be in 1..=10000");
+        }
+    }
+    if args.slices * args.heights > MAX_GRID_CELLS {
+        anyhow::bail!(
+            "--slices {} × --heights {} = {} cells: at most {MAX_GRID_CELLS}",
+            args.slices,
+            args.heights,
+            args.slices * args.heights
+        );
+    }
     let cat = match &args.catalogue {
         Some(p) => FaultCatalogue::load(p)?,
         None => FaultCatalogue::embedded()?,
@@ -101,6 +119,11 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     if args.plot.is_some() {
         crate::plot::check_format(&ext)?;
     }
+    let plot_dir = match &args.plot {
+        Some(d) => Some(gear_experiment::OutDir::create(d)?),
+        None => None,
+    };
+    let mut used: Vec<String> = Vec::new();
     for s in cat.states() {
         let grid = pair.tooth_grid(s.member, slices, heights)?;
         let mask = s.mask(&grid);
@@ -120,7 +143,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             "{:10} {:7} {:>5} {:10} {:>9.4}  {}\n",
             s.name, s.member, s.tooth, kind, frac, s.description
         ));
-        if let Some(dir) = &args.plot {
+        if let Some(dir) = &plot_dir {
             let panel = mask_panel(
                 format!(
                     "{}: {} (removed volume {:.1} %)",
@@ -131,7 +154,13 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
                 &grid,
                 &mask,
             );
-            let path = dir.join(format!("mask-{}.{ext}", s.name));
+            // State names come from the catalogue: made safe file names, and distinct.
+            let mut name = gear_experiment::write::safe_name(&s.name);
+            while used.iter().any(|u| u.eq_ignore_ascii_case(&name)) {
+                name.push('_');
+            }
+            used.push(name.clone());
+            let path = crate::output::plot_in(dir, &format!("mask-{name}.{ext}"))?;
             draw(&path, std::slice::from_ref(&panel), 700, 420)
                 .with_context(|| format!("drawing {}", path.display()))?;
             if !ctx.json {
@@ -141,11 +170,11 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             panels.push(panel);
         }
     }
-    if let Some(dir) = &args.plot {
-        let path = dir.join(format!("masks.{ext}"));
+    if let Some(dir) = &plot_dir {
+        let path = crate::output::plot_in(dir, &format!("masks.{ext}"))?;
         draw(&path, &panels, 700, 300).with_context(|| format!("drawing {}", path.display()))?;
         plots.push(path.display().to_string());
-        text.push_str(&format!("\nplots in {}\n", dir.display()));
+        text.push_str(&format!("\nplots in {}\n", dir.root().display()));
     }
     let j = json!({
         "catalogue": cat.origin(),

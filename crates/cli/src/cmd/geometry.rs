@@ -148,6 +148,13 @@ fn profile_panels(pair: &GearPair) -> Vec<Panel> {
 
 /// Runs the subcommand.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
+    // The same bound as the stiffness model's `slices` (mesh-stiffness), checked before the
+    // slice table is allocated.
+    if let Some(n) = args.slices
+        && !(1..=10_000).contains(&n)
+    {
+        anyhow::bail!("--slices {n}: must be in 1..=10000");
+    }
     let (pair, origin) = load_pair(args.config.as_deref())?;
     let slices = match args.slices {
         Some(n) => n,
@@ -157,10 +164,12 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     if let Some(m) = j.as_object_mut() {
         m.insert("config".into(), json!(origin));
     }
+    let warnings = gear_experiment::config::pair_warnings(&pair);
     if let Some(dir) = &args.plot {
         let ext = args.format.to_ascii_lowercase();
         crate::plot::check_format(&ext)?;
-        let path = dir.join(format!("tooth-profiles.{ext}"));
+        let dir = gear_experiment::OutDir::create(dir)?;
+        let path = crate::output::plot_in(&dir, &format!("tooth-profiles.{ext}"))?;
         draw(&path, &profile_panels(&pair), 800, 600)?;
         if !ctx.json {
             eprintln!("wrote {}", path.display());
@@ -249,5 +258,5 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             w.tip_thickness_m() * 1e3
         ));
     }
-    Ok(Report::new(j, t))
+    Ok(Report::new(j, t).with_warnings(warnings))
 }
