@@ -77,21 +77,6 @@ fn mask_panel(title: String, grid: &ToothGrid, mask: &DamageMask) -> Panel {
 
 /// Runs the subcommand.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
-    // Bounds of the mask grid, checked before it is allocated: each side as the stiffness
-    // model's `slices` (1..=10000), and at most 10^7 cells.
-    for (flag, n) in [("--slices", args.slices), ("--heights", args.heights)] {
-        if !(1..=10_000).contains(&n) {
-            anyhow::bail!("{flag} {n}: must be in 1..=10000");
-        }
-    }
-    if args.slices * args.heights > MAX_GRID_CELLS {
-        anyhow::bail!(
-            "--slices {} × --heights {} = {} cells: at most {MAX_GRID_CELLS}",
-            args.slices,
-            args.heights,
-            args.slices * args.heights
-        );
-    }
     let cat = match &args.catalogue {
         Some(p) => FaultCatalogue::load(p)?,
         None => FaultCatalogue::embedded()?,
@@ -100,6 +85,19 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     let st = super::geometry::config_stiffness(args.config.as_deref())?;
     let slices = args.slices.unwrap_or(st.slices);
     let heights = args.heights.unwrap_or(st.mask_height_cells);
+    // Bounds of the mask grid, checked before it is allocated: each side as the stiffness
+    // model's `slices` (1..=10000), and at most 10^7 cells.
+    for (flag, n) in [("--slices", slices), ("--heights", heights)] {
+        if !(1..=10_000).contains(&n) {
+            anyhow::bail!("{flag} {n}: must be in 1..=10000");
+        }
+    }
+    if slices * heights > MAX_GRID_CELLS {
+        anyhow::bail!(
+            "--slices {slices} × --heights {heights} = {} cells: at most {MAX_GRID_CELLS}",
+            slices * heights
+        );
+    }
     cat.check_pair(&pair)?;
     let mut states = Vec::new();
     let mut text = format!(
