@@ -74,18 +74,23 @@ pub fn run_step() -> Result<(), String> {
     // interpreter and is not rerun between the two
     run(
         "cargo clippy (Python bindings)",
-        cargo().env("VIRTUAL_ENV", &venv).env("PATH", &path).args([
-            "clippy",
-            "-p",
-            "gearlab-python",
-            "--features",
-            "extension-module",
-            "--all-targets",
-            "--no-deps",
-            "--",
-            "-D",
-            "warnings",
-        ]),
+        cargo()
+            .env("VIRTUAL_ENV", &venv)
+            .env("PATH", &path)
+            .env("PYO3_PYTHON", &py)
+            .env("PYO3_BUILD_EXTENSION_MODULE", "1")
+            .args([
+                "clippy",
+                "-p",
+                "gearlab-python",
+                "--features",
+                "extension-module",
+                "--all-targets",
+                "--no-deps",
+                "--",
+                "-D",
+                "warnings",
+            ]),
     )?;
     run(
         "pytest crates/python/tests",
