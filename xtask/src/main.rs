@@ -1,9 +1,10 @@
 //! Project chores in the matklad `xtask` style: `cargo xtask <task>`.
 //!
 //! - `ci`: the whole gate, in order: `cargo fmt --check`, `cargo clippy --workspace
-//!   --all-targets -- -D warnings`, `cargo test --workspace`, then the regression suite
-//!   (`regress`) once `fixtures/golden/` holds golden files. This is what `.ci/run` runs and
-//!   what the README names as the test command.
+//!   --all-targets -- -D warnings`, `cargo test --workspace`, the Python package (see
+//!   [`python`]: virtualenv, `maturin develop`, clippy on the bindings, pytest), then the
+//!   regression suite (`regress`) once `fixtures/golden/` holds golden files. This is what
+//!   `.ci/run` runs and what the README names as the test command.
 //! - `regress [--bless]`: runs the `gearlab` binary on the fixtures (`fixtures/sim`,
 //!   `fixtures/phm09`), collects the metrics it prints under `--json`, and compares them with
 //!   `fixtures/golden/*.json` (each metric with its own tolerance). `--bless` rewrites them.
@@ -11,12 +12,20 @@
 //!   `gearlab simulate`; `--check` regenerates into a temporary folder and compares.
 //! - `fuzz [--seconds N]`: runs every cargo-fuzz target in `fuzz/` for N seconds (default 60).
 //!   Not part of `ci`.
+//! - `phm09 --data DIR [--out DIR]`: the PHM09 study of `docs/phm09-study.md` (file-level
+//!   splits run 1 / run 2, both channels, one model mixing speeds and loads) on the PHM09
+//!   helical zips in DIR; writes `study.md` and each evaluation under `target/phm09`. Not
+//!   part of `ci`.
+//! - `python`: the Python package step of `ci` on its own.
 //! - `tidy`: no `.unwrap()`/`.expect(`/`panic!(` in the library crates' non-test code (also a
 //!   `#[test]`, so `cargo test` runs it).
 
+mod docs;
 mod fixtures;
 mod fuzz;
 mod gearlab;
+mod phm09;
+mod python;
 mod regress;
 mod tidy;
 
@@ -26,11 +35,14 @@ use std::process::{Command, ExitCode};
 const HELP: &str = "cargo xtask <task>
 
 tasks:
-  ci                   fmt --check, clippy -D warnings, tests, regress (the CI gate)
+  ci                   fmt --check, clippy -D warnings, tests, Python package, regress (the CI gate)
   regress [--bless]    compare fixture metrics with fixtures/golden (--bless rewrites them)
   fixtures [--check]   regenerate fixtures/sim from fixed seeds (--check: compare only)
   fuzz [--seconds N]   run each cargo-fuzz target for N s (default 60); not part of ci
-  tidy                 no unwrap/expect/panic! in library crates' non-test code";
+  phm09 --data DIR     the PHM09 study (docs/phm09-study.md) on the helical zips in DIR
+  tidy                 no unwrap/expect/panic! in library crates' non-test code
+  python               the Python package step of ci alone (venv, maturin develop, pytest)
+  docs                 run every command block of README.md and docs/tutorial.md (part of ci)";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -42,6 +54,9 @@ fn main() -> ExitCode {
         "fixtures" => flags(rest, &["--check"]).and_then(|f| fixtures::run(f.contains(&"--check"))),
         "fuzz" => fuzz_args(rest).and_then(fuzz::run),
         "tidy" => tidy_task(),
+        "docs" => docs::run(),
+        "phm09" => phm09::parse(rest).and_then(|o| phm09::run(&o)),
+        "python" => flags(rest, &[]).and_then(|_| python::run_step()),
         "help" | "--help" | "-h" => {
             println!("{HELP}");
             Ok(())
@@ -130,6 +145,35 @@ fn tidy_task() -> Result<(), String> {
     }
 }
 
+/// The real-data tests that read the PHM09 recordings (not in the repository) return early
+/// when the folder is absent; cargo hides their skip lines, so the count is printed here.
+fn phm09_skips() {
+    let data = root().join("../shared/data/phm09");
+    if data.is_dir() {
+        println!("phm09: recordings found, the real-data tests ran");
+        return;
+    }
+    let files = [
+        "crates/order-tracking/tests/phm09.rs",
+        "crates/health-indicator/tests/phm09.rs",
+        "crates/cli/tests/analyze.rs",
+    ];
+    let mut n = 0;
+    for f in files {
+        let text = std::fs::read_to_string(root().join(f)).unwrap_or_default();
+        // Every test of the phm09 files, and the one `real_phm09_*` test of the cli.
+        n += if f.ends_with("phm09.rs") {
+            text.matches("#[test]").count()
+        } else {
+            text.matches("fn real_phm09").count()
+        };
+    }
+    println!(
+        "phm09: SKIPPED {n} real-data test(s): {} not found (they pass without checking anything)",
+        data.display()
+    );
+}
+
 fn ci() -> Result<(), String> {
     run(
         "cargo fmt --check",
@@ -147,6 +191,10 @@ fn ci() -> Result<(), String> {
         ]),
     )?;
     run("cargo test", cargo().args(["test", "--workspace"]))?;
+    phm09_skips();
+    python::run_step()?;
+    eprintln!("\n== xtask: docs ==");
+    docs::run()?;
     if regress::has_goldens() {
         eprintln!("\n== xtask: regress ==");
         regress::run(false)?;

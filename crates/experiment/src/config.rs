@@ -15,9 +15,41 @@ pub const DEFAULT_MODEL: (&str, &str) = (
     include_str!("../configs/paper-helical.toml"),
 );
 
-/// Reads a text file, naming it in the error.
+/// Largest config, catalogue or campaign file read (16 MiB; the shipped ones are a few kB).
+pub const MAX_CONFIG_BYTES: u64 = 16 << 20;
+
+/// Reads a text file (a config, catalogue or campaign), naming it in the error. Only regular
+/// files of at most [`MAX_CONFIG_BYTES`] are read: a folder, a device (`/dev/zero`) or a
+/// huge file is refused before it is read.
 pub fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| Error::io("reading", path, e))
+    use std::io::Read as _;
+    let file = std::fs::File::open(path).map_err(|e| Error::io("reading", path, e))?;
+    let meta = file.metadata().map_err(|e| Error::io("reading", path, e))?;
+    let refuse = |reason: String| Error::Store {
+        path: path.to_path_buf(),
+        message: reason,
+    };
+    if !meta.is_file() {
+        return Err(refuse(
+            "not a regular file (a folder or a device): give a config file".into(),
+        ));
+    }
+    if meta.len() > MAX_CONFIG_BYTES {
+        return Err(refuse(format!(
+            "{} bytes: a config file holds at most {MAX_CONFIG_BYTES} bytes",
+            meta.len()
+        )));
+    }
+    let mut text = String::new();
+    file.take(MAX_CONFIG_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(|e| Error::io("reading", path, e))?;
+    if text.len() as u64 > MAX_CONFIG_BYTES {
+        return Err(refuse(format!(
+            "more than {MAX_CONFIG_BYTES} bytes: a config file holds at most that"
+        )));
+    }
+    Ok(text)
 }
 
 /// Parses `text` (named `origin` in errors) as `T`; toml's messages carry line, column and key.
@@ -161,9 +193,14 @@ impl CatalogueSource {
         Ok(FaultCatalogue::from_toml_str(&self.origin, &self.text)?)
     }
 
-    /// A stable hash of the catalogue's content (FNV-1a 64 of its text, hex).
+    /// A stable hash of the catalogue's content (hex): gear-geom's canonical content hash, so
+    /// comments and layout do not count and every value does (FNV-1a of the text for a text
+    /// that does not parse).
     pub fn hash(&self) -> String {
-        format!("{:016x}", crate::hash::fnv1a(self.text.as_bytes()))
+        match self.parse() {
+            Ok(c) => format!("{:016x}", c.content_hash()),
+            Err(_) => format!("{:016x}", crate::hash::fnv1a(self.text.as_bytes())),
+        }
     }
 }
 
@@ -283,4 +320,43 @@ pub fn load_pair(path: Option<&Path>) -> Result<(GearPair, String)> {
         }),
         Err(e) => Err(Error::from(e).context(format!("{origin}: [gear]"))),
     }
+}
+
+/// Warnings about a gear pair that is legal but questionable (each names the key): a face
+/// width below one normal module (real gears have several; `simulate` refuses a pair whose
+/// mesh stiffness cannot hold the load, and `geometry`/`stiffness` say so up front).
+pub fn pair_warnings(pair: &GearPair) -> Vec<String> {
+    let mut w = Vec::new();
+    let (b, m) = (pair.face_width_m(), pair.normal_module_m());
+    if b < m {
+        w.push(format!(
+            "gear.face_width_mm = {:e} mm is less than one normal module ({} mm): an implausibly thin tooth; its mesh stiffness scales with the face width, and `simulate` refuses a pair whose stiffness cannot carry the load",
+            b * 1e3,
+            m * 1e3
+        ));
+    }
+    w
+}
+
+/// Warnings of the full model: [`pair_warnings`], and whether the dynamic model accepts the
+/// healthy mesh (`simulate` refuses what it refuses; `stiffness` only warns).
+pub fn model_warnings(
+    loaded: &LoadedModel,
+    pair: &GearPair,
+    healthy: &mesh_stiffness::TabulatedMesh,
+) -> Vec<String> {
+    let mut w = pair_warnings(pair);
+    let model = gear_dynamics::PairGeometry::from_pair(pair)
+        .map_err(|e| e.to_string())
+        .and_then(|g| {
+            gear_dynamics::Model::new(&loaded.config.dynamics, g, healthy)
+                .map_err(|e| e.to_string())
+        });
+    if let Err(e) = model {
+        w.push(format!(
+            "{}: `simulate` would refuse this model: [dynamics]: {e}",
+            loaded.origin
+        ));
+    }
+    w
 }

@@ -26,16 +26,20 @@ pub struct Args {
     /// `masks.<format>`).
     #[arg(long)]
     pub plot: Option<PathBuf>,
-    /// Plot format: svg or png.
-    #[arg(long, default_value = "svg")]
+    /// Plot format: png (default), svg, or both.
+    #[arg(long, default_value = "png")]
     pub format: String,
-    /// Slices along the face width of the mask grid.
-    #[arg(long, default_value_t = 50)]
-    pub slices: usize,
-    /// Height cells (root → tip) of the mask grid.
-    #[arg(long, default_value_t = 40)]
-    pub heights: usize,
+    /// Slices along the face width of the mask grid (default: the config's `stiffness.slices`).
+    #[arg(long)]
+    pub slices: Option<usize>,
+    /// Height cells (root → tip) of the mask grid (default: the config's
+    /// `stiffness.mask_height_cells`).
+    #[arg(long)]
+    pub heights: Option<usize>,
 }
+
+/// Most cells of the mask grid (`--slices × --heights`).
+const MAX_GRID_CELLS: usize = 10_000_000;
 
 const PRESENT: RGBColor = RGBColor(0, 114, 178);
 const REMOVED: RGBColor = RGBColor(213, 94, 0);
@@ -78,13 +82,29 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         None => FaultCatalogue::embedded()?,
     };
     let (pair, config_origin) = load_pair(args.config.as_deref())?;
+    let st = super::geometry::config_stiffness(args.config.as_deref())?;
+    let slices = args.slices.unwrap_or(st.slices);
+    let heights = args.heights.unwrap_or(st.mask_height_cells);
+    // Bounds of the mask grid, checked before it is allocated: each side as the stiffness
+    // model's `slices` (1..=10000), and at most 10^7 cells.
+    for (flag, n) in [("--slices", slices), ("--heights", heights)] {
+        if !(1..=10_000).contains(&n) {
+            anyhow::bail!("{flag} {n}: must be in 1..=10000");
+        }
+    }
+    if slices * heights > MAX_GRID_CELLS {
+        anyhow::bail!(
+            "--slices {slices} × --heights {heights} = {} cells: at most {MAX_GRID_CELLS}",
+            slices * heights
+        );
+    }
     cat.check_pair(&pair)?;
     let mut states = Vec::new();
     let mut text = format!(
         "catalogue {} (tooth grid {} slices x {} heights, config {config_origin})\n\n{:10} {:7} {:>5} {:10} {:>9}  description\n",
         cat.origin(),
-        args.slices,
-        args.heights,
+        slices,
+        heights,
         "state",
         "member",
         "tooth",
@@ -94,11 +114,16 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     let mut panels = Vec::new();
     let mut plots = Vec::new();
     let ext = args.format.to_ascii_lowercase();
-    if args.plot.is_some() && ext != "svg" && ext != "png" {
-        anyhow::bail!("--format must be svg or png, got {:?}", args.format);
+    if args.plot.is_some() {
+        crate::plot::check_format(&ext)?;
     }
+    let plot_dir = match &args.plot {
+        Some(d) => Some(gear_experiment::OutDir::create(d)?),
+        None => None,
+    };
+    let mut used: Vec<String> = Vec::new();
     for s in cat.states() {
-        let grid = pair.tooth_grid(s.member, args.slices, args.heights)?;
+        let grid = pair.tooth_grid(s.member, slices, heights)?;
         let mask = s.mask(&grid);
         let frac = mask.removed_fraction(&grid, pair.wheel(s.member));
         let kind = s.damage().map_or("none", |d| d.name());
@@ -116,7 +141,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             "{:10} {:7} {:>5} {:10} {:>9.4}  {}\n",
             s.name, s.member, s.tooth, kind, frac, s.description
         ));
-        if let Some(dir) = &args.plot {
+        if let Some(dir) = &plot_dir {
             let panel = mask_panel(
                 format!(
                     "{}: {} (removed volume {:.1} %)",
@@ -127,7 +152,13 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
                 &grid,
                 &mask,
             );
-            let path = dir.join(format!("mask-{}.{ext}", s.name));
+            // State names come from the catalogue: made safe file names, and distinct.
+            let mut name = gear_experiment::write::safe_name(&s.name);
+            while used.iter().any(|u| u.eq_ignore_ascii_case(&name)) {
+                name.push('_');
+            }
+            used.push(name.clone());
+            let path = crate::output::plot_in(dir, &format!("mask-{name}.{ext}"))?;
             draw(&path, std::slice::from_ref(&panel), 700, 420)
                 .with_context(|| format!("drawing {}", path.display()))?;
             if !ctx.json {
@@ -137,16 +168,16 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             panels.push(panel);
         }
     }
-    if let Some(dir) = &args.plot {
-        let path = dir.join(format!("masks.{ext}"));
+    if let Some(dir) = &plot_dir {
+        let path = crate::output::plot_in(dir, &format!("masks.{ext}"))?;
         draw(&path, &panels, 700, 300).with_context(|| format!("drawing {}", path.display()))?;
         plots.push(path.display().to_string());
-        text.push_str(&format!("\nplots in {}\n", dir.display()));
+        text.push_str(&format!("\nplots in {}\n", dir.root().display()));
     }
     let j = json!({
         "catalogue": cat.origin(),
         "config": config_origin,
-        "grid": { "slices": args.slices, "heights": args.heights },
+        "grid": { "slices": slices, "heights": heights },
         "states": states,
         "plots": plots,
     });

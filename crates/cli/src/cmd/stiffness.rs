@@ -18,8 +18,9 @@ use mesh_stiffness::TabulatedMesh;
 use serde_json::json;
 
 use crate::cmd::Ctx;
-use crate::output::{Report, write_csv, write_json};
+use crate::output::{Report, csv_in, json_in, plot_in};
 use crate::plot::{Panel, Series, draw};
+use gear_experiment::OutDir;
 
 /// Arguments of `gearlab stiffness`.
 #[derive(Debug, clap::Args)]
@@ -43,8 +44,8 @@ pub struct Args {
     /// Output folder for tables and plots (nothing is written without it).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Plot format: svg or png.
-    #[arg(long, default_value = "svg")]
+    /// Plot format: png (default), svg, or both.
+    #[arg(long, default_value = "png")]
     pub format: String,
 }
 
@@ -62,9 +63,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     if !(8..=10_000_000).contains(&args.points) {
         bail!("--points must be in 8..=10000000, got {}", args.points);
     }
-    if !matches!(args.format.as_str(), "svg" | "png") {
-        bail!("--format must be svg or png, got {:?}", args.format);
-    }
+    crate::plot::check_format(&args.format)?;
     let loaded =
         gear_experiment::LoadedModel::load(args.config.as_deref(), args.catalogue.as_deref())?;
     let cfg = loaded.config.clone();
@@ -171,15 +170,20 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         "states": json_states,
     });
 
+    let warnings = match results.iter().find(|r| r.name == healthy.name) {
+        Some(h) => gear_experiment::config::model_warnings(&loaded, &pair, &h.mesh),
+        None => gear_experiment::config::pair_warnings(&pair),
+    };
     if let Some(dir) = &args.out {
-        write_outputs(dir, &args, &results, &summary, &cfg, &origin)?;
-        text.push_str(&format!("wrote {}\n", dir.display()));
+        let dir = OutDir::create(dir)?;
+        write_outputs(&dir, &args, &results, &summary, &cfg, &origin)?;
+        text.push_str(&format!("wrote {}\n", dir.root().display()));
     }
-    Ok(Report::new(summary, text))
+    Ok(Report::new(summary, text).with_warnings(warnings))
 }
 
 fn write_outputs(
-    dir: &std::path::Path,
+    dir: &OutDir,
     args: &Args,
     results: &[StateResult],
     summary: &serde_json::Value,
@@ -196,9 +200,17 @@ fn write_outputs(
         "excitation_m",
     ];
     let mut single = Vec::new();
+    let mut used: Vec<String> = Vec::new();
     for r in results {
-        write_csv(
-            &dir.join(format!("gms-{}.csv", r.name)),
+        // State names come from the catalogue: made safe file names, and distinct.
+        let mut name = gear_experiment::write::safe_name(&r.name);
+        while used.iter().any(|u| u.eq_ignore_ascii_case(&name)) {
+            name.push('_');
+        }
+        used.push(name.clone());
+        csv_in(
+            dir,
+            &format!("gms-{name}.csv"),
             &header,
             r.rows.iter().cloned(),
         )?;
@@ -213,16 +225,18 @@ fn write_outputs(
                 (d, r.mesh.pair_stiffness(n, n as f64 + d))
             })
             .collect();
-        write_csv(
-            &dir.join(format!("single-pair-{}.csv", r.name)),
+        csv_in(
+            dir,
+            &format!("single-pair-{name}.csv"),
             &["cycles_from_engagement", "pair_stiffness_n_per_m"],
             pts.iter().map(|&(d, k)| vec![d, k]),
         )?;
         single.push((r.name.clone(), pts));
     }
-    write_json(&dir.join("summary.json"), summary)?;
-    write_json(
-        &dir.join("run.json"),
+    json_in(dir, "summary.json", summary)?;
+    json_in(
+        dir,
+        "run.json",
         &json!({
             "command": "stiffness",
             "config": origin,
@@ -258,21 +272,21 @@ fn write_outputs(
     let gms = [
         Panel {
             title: "Gear mesh stiffness over one gear revolution".into(),
-            x_label: "gear rotation (deg)".into(),
-            y_label: "GMS (1e8 N/m)".into(),
+            x_label: "gear rotation, deg".into(),
+            y_label: "GMS, ×10⁸ N/m".into(),
             series: curves(false),
             ..Panel::default()
         },
         Panel {
             title: "The damaged tooth's passage (tooth 0 enters at 0°)".into(),
-            x_label: "gear rotation (deg)".into(),
-            y_label: "GMS (1e8 N/m)".into(),
+            x_label: "gear rotation, deg".into(),
+            y_label: "GMS, ×10⁸ N/m".into(),
             series: curves(true),
             ..Panel::default()
         },
     ];
     draw(
-        &dir.join(format!("gms-revolution.{}", args.format)),
+        &plot_in(dir, &format!("gms-revolution.{}", args.format))?,
         &gms,
         1200,
         450,
@@ -280,7 +294,7 @@ fn write_outputs(
     let pair_panel = Panel {
         title: "Single tooth pair from engagement to separation".into(),
         x_label: "mesh cycles from engagement".into(),
-        y_label: "pair stiffness (1e8 N/m)".into(),
+        y_label: "pair stiffness, ×10⁸ N/m".into(),
         series: single
             .into_iter()
             .map(|(name, pts)| {
@@ -294,7 +308,7 @@ fn write_outputs(
         ..Panel::default()
     };
     draw(
-        &dir.join(format!("single-pair.{}", args.format)),
+        &plot_in(dir, &format!("single-pair.{}", args.format))?,
         &[pair_panel],
         1000,
         500,
