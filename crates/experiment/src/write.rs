@@ -357,10 +357,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// created with `create_new` (a planted file or symlink at that name is never followed).
 /// The caller renames it over `path` or removes it.
 pub fn reserve_temp(path: &Path, ext: &str) -> Result<PathBuf> {
-    let stem = path
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("file");
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("file");
     let mut last = None;
     for _ in 0..16 {
         let tmp = path.with_file_name(format!(
