@@ -182,15 +182,15 @@ pub fn plot_in(out: &OutDir, rel: &str) -> anyhow::Result<std::path::PathBuf> {
 mod tests {
     #![allow(clippy::unwrap_used)]
 
-    /// Issue 13: a failed PNG write said only the encoder's error. Reference: the plot module
-    /// renders into `.<stem>.<pid>.tmp.png` beside the target; a folder planted at that name
-    /// makes the write fail, and the message must name the plot's path.
+    /// Issue 13: a failed PNG write said only the encoder's error. A non-empty folder at the
+    /// plot's own path makes the final rename fail: the message must name the plot's path, and
+    /// the exclusive temporary file must not be left behind.
     #[test]
     fn a_failed_png_write_names_the_path() {
         let dir = std::env::temp_dir().join(format!("gearlab-png-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(dir.join(format!(".fig.{}.tmp.png", std::process::id()))).unwrap();
         let path = dir.join("fig.png");
+        std::fs::create_dir_all(path.join("occupied")).unwrap();
         let panel = crate::plot::Panel {
             title: "t".into(),
             x_label: "x".into(),
@@ -205,6 +205,12 @@ mod tests {
         let err = crate::plot::draw(&path, &[panel], 300, 200).unwrap_err();
         let msg = super::message(&err);
         assert!(msg.contains(&path.display().to_string()), "{msg}");
+        let left: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains("gearlab-tmp"))
+            .collect();
+        assert!(left.is_empty(), "temporary files left: {left:?}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
