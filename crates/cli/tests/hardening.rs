@@ -578,7 +578,7 @@ fn state_names_from_a_catalogue_stay_below_the_plot_folder() {
             .filter(|p| !p.starts_with("plots") && p != "evil.toml")
             .collect();
         assert!(outside.is_empty(), "written outside --plot: {outside:?}");
-        assert!(d.join("plots/mask-_._evil.svg").is_file(), "{:?}", tree(&d));
+        assert!(d.join("plots/mask-_._evil.png").is_file(), "{:?}", tree(&d)); // PNG is the default format
     } else {
         // A catalogue may refuse such a name itself: then it must say so.
         assert!(r.error(1).contains("evil"));
