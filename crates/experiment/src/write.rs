@@ -135,23 +135,37 @@ impl AtomicFile {
             path: path.to_path_buf(),
             reason: "has no file name".into(),
         })?;
-        let mut tmp_name = std::ffi::OsString::from(".");
-        tmp_name.push(name);
-        tmp_name.push(format!(".{:016x}{TEMP_SUFFIX}", random_suffix()));
-        let tmp = match dir {
-            Some(d) => d.join(&tmp_name),
-            None => PathBuf::from(&tmp_name),
-        };
-        let f = std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&tmp)
-            .map_err(|e| Error::io("creating", &tmp, e))?;
-        Ok(Self {
-            tmp,
+        let mut last_err = None;
+        for _ in 0..16 {
+            let mut tmp_name = std::ffi::OsString::from(".");
+            tmp_name.push(name);
+            tmp_name.push(format!(".{:016x}{TEMP_SUFFIX}", random_suffix()));
+            let tmp = match dir {
+                Some(d) => d.join(&tmp_name),
+                None => PathBuf::from(&tmp_name),
+            };
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&tmp)
+            {
+                Ok(f) => {
+                    return Ok(Self {
+                        tmp,
+                        path: path.to_path_buf(),
+                        file: Some(std::io::BufWriter::new(f)),
+                    });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    last_err = Some(Error::io("creating", &tmp, e));
+                }
+                Err(e) => return Err(Error::io("creating", &tmp, e)),
+            }
+        }
+        Err(last_err.unwrap_or_else(|| Error::UnsafePath {
             path: path.to_path_buf(),
-            file: Some(std::io::BufWriter::new(f)),
-        })
+            reason: "could not create a unique temporary file".into(),
+        }))
     }
 
     /// Appends bytes.
@@ -295,61 +309,16 @@ fn random_suffix() -> u64 {
 /// error path. Use [`OutDir::write`] for names derived from input; this function is for paths
 /// a user named explicitly (`fit --out MODEL.json`).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty());
-    if let Some(dir) = dir {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io("creating", dir, e))?;
-    }
-    let name = path.file_name().ok_or_else(|| Error::UnsafePath {
-        path: path.to_path_buf(),
-        reason: "has no file name".into(),
-    })?;
     if path.is_dir() {
         return Err(Error::UnsafePath {
             path: path.to_path_buf(),
             reason: "is a folder; give a file name".into(),
         });
     }
-    let mut last_err = None;
-    for _ in 0..16 {
-        let mut tmp_name = std::ffi::OsString::from(".");
-        tmp_name.push(name);
-        tmp_name.push(format!(".{:016x}{TEMP_SUFFIX}", random_suffix()));
-        let tmp = match dir {
-            Some(d) => d.join(&tmp_name),
-            None => PathBuf::from(&tmp_name),
-        };
-        let file = std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&tmp);
-        let mut f = match file {
-            Ok(f) => f,
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                last_err = Some(Error::io("creating", &tmp, e));
-                continue;
-            }
-            Err(e) => return Err(Error::io("creating", &tmp, e)),
-        };
-        let written = f.write_all(bytes).and_then(|()| f.sync_all());
-        drop(f);
-        if let Err(e) = written {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(Error::io("writing", &tmp, e));
-        }
-        if let Err(e) = std::fs::rename(&tmp, path) {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(Error::io(
-                &format!("renaming {} to", tmp.display()),
-                path,
-                e,
-            ));
-        }
-        return Ok(());
-    }
-    Err(last_err.unwrap_or_else(|| Error::UnsafePath {
-        path: path.to_path_buf(),
-        reason: "could not create a unique temporary file".into(),
-    }))
+    let mut f = AtomicFile::create(path)?;
+    f.write_all(bytes)?;
+    f.commit()?;
+    Ok(())
 }
 
 /// Reserves an exclusive temporary file beside `path` for a writer that must open the file by

@@ -47,11 +47,12 @@ pub fn run(args: Args, _ctx: &Ctx) -> anyhow::Result<Report> {
     let mut n = 0usize;
     first.write(&out)?;
     for c in plan.iter() {
+        // The first intact copy; one already in the output folder is not written again.
         let mut found = None;
         for d in &args.dirs {
             match store::find(d, &c) {
                 Found::Current(r) => {
-                    found = Some(r);
+                    found = Some((r, d.as_path() == out.root()));
                     break;
                 }
                 Found::Corrupt(e) => corrupt.push(format!("{}: {e}", c.key())),
@@ -59,10 +60,8 @@ pub fn run(args: Args, _ctx: &Ctx) -> anyhow::Result<Report> {
             }
         }
         match found {
-            Some(r) => {
-                if !args.dirs.iter().any(|d| d == out.root())
-                    || store::find(out.root(), &c).is_absent_or_bad()
-                {
+            Some((r, in_out)) => {
+                if !in_out {
                     store::write(&out, &r)?;
                 }
                 n += 1;

@@ -61,20 +61,7 @@ impl HiRow {
     }
 }
 
-/// Median (NaN for no values).
-pub fn median(x: &[f64]) -> f64 {
-    if x.is_empty() {
-        return f64::NAN;
-    }
-    let mut v = x.to_vec();
-    v.sort_by(f64::total_cmp);
-    let m = v.len() / 2;
-    if v.len() % 2 == 1 {
-        v[m]
-    } else {
-        0.5 * (v[m - 1] + v[m])
-    }
-}
+pub use health_indicator::eval::median;
 
 /// ROC AUC of `faulty` against `healthy_sorted` (ascending) by the Mann–Whitney statistic,
 /// `(1/(n_h n_f)) Σ_j (#{h < f_j} + ½ #{h = f_j})`, with two binary searches per faulty value:
@@ -370,7 +357,6 @@ impl Manifest {
         if blocks.is_empty() {
             return Ok(());
         }
-        let names = self.columns.clone();
         if self.header.is_none() {
             let mut h: Vec<String> = [
                 "case",
@@ -386,7 +372,7 @@ impl Manifest {
             .map(|s| s.to_string())
             .collect();
             h.extend(RECORD_COLUMNS.iter().map(|c| format!("{c}_npy")));
-            h.extend(names.iter().map(|n| n.to_string()));
+            h.extend(self.columns.iter().cloned());
             self.w.write_record(&h).map_err(csv_err)?;
             self.header = Some(h);
         }
@@ -411,7 +397,7 @@ impl Manifest {
             );
         }
         // Features: the mean over the record's blocks.
-        for n in &names {
+        for n in &self.columns {
             // A feature this record's speed does not have (a segment beyond its bandwidth)
             // is an empty field.
             let vals: Vec<f64> = blocks.iter().filter_map(|(_, _, f)| f.get(n)).collect();

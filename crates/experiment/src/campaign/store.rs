@@ -270,10 +270,3 @@ impl Drop for Lock {
         let _ = std::fs::remove_file(&self.path);
     }
 }
-
-impl Found {
-    /// True unless this is a current, intact result.
-    pub fn is_absent_or_bad(&self) -> bool {
-        !matches!(self, Found::Current(_))
-    }
-}
