@@ -265,12 +265,31 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     let mut files = Vec::new();
     let mut text = String::new();
     let mut used = Vec::new();
+    // Questionable but legal input (issue 13): the rig's warnings (each rig once: `--rig`, or
+    // each record's own) and the readers' notes on how a file was read. On stderr in text
+    // mode, in the `warnings` array under `--json`, and per file in its `notes`.
+    let mut warnings: Vec<String> = Vec::new();
+    let warn_rig = |origin: &str, rig: &Rig, warnings: &mut Vec<String>| {
+        for w in rig.warnings() {
+            let w = format!("{origin}: {w}");
+            if !warnings.contains(&w) {
+                warnings.push(w);
+            }
+        }
+    };
+    if let (Some(r), Some(p)) = (&rig, &args.rig) {
+        warn_rig(&p.display().to_string(), r, &mut warnings);
+    }
     for file in &args.files {
         if !ctx.json {
             eprintln!("analyzing {}", file.display());
         }
         let rig = rig_for(file, rig.as_ref())?;
+        if args.rig.is_none() {
+            warn_rig(&file.display().to_string(), &rig, &mut warnings);
+        }
         let m = read_measurement(file, &rig)?;
+        warnings.extend(m.notes.iter().map(|n| format!("{}: {n}", file.display())));
         let shaft = opts
             .shaft
             .clone()
@@ -294,6 +313,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
                     "anti_alias_cutoff_hz": a.anti_alias_cutoff_hz,
                     "averaged": true,
                     "pulse_problems": a.pulse_problems,
+                    "notes": m.notes,
                     "top_orders": top.iter().map(|(o, v)| json!({"order": o, "amplitude": v})).collect::<Vec<_>>(),
                     "outputs": outputs,
                 });
@@ -339,6 +359,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
                     "averaged": false,
                     "pulse_problems": problems,
                     "top_orders": [],
+                    "notes": m.notes,
                     "error": e.to_string(),
                 }));
             }
@@ -347,5 +368,5 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     }
     let value = json!({ "files": files, "out": args.out });
     json_in(&out, "analyze.json", &value)?;
-    Ok(Report::new(value, text))
+    Ok(Report::new(value, text).with_warnings(warnings))
 }

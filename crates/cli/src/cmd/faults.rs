@@ -1,10 +1,11 @@
-//! `gearlab faults`: the tooth-fault catalogue with each state's removed volume fraction, and
+//! `gearlab faults`: the tooth-fault catalogue, every damaged tooth of each state (wheel, tooth,
+//! shape, removed volume fraction of that tooth: one row each), and
 //! (`--plot DIR`) a picture of each state's damage mask.
 
 use std::path::PathBuf;
 
 use anyhow::Context;
-use gear_geom::{DamageMask, FaultCatalogue, ToothDamage, ToothGrid};
+use gear_geom::{DamageMask, FaultCatalogue, Member, ToothDamage, ToothGrid};
 use plotters::style::RGBColor;
 use serde_json::json;
 
@@ -123,6 +124,40 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     };
     let mut used: Vec<String> = Vec::new();
     for s in cat.states() {
+        // Every damaged tooth of the state (the first one first), each with its own wheel's
+        // grid and removed fraction of that tooth; a healthy state has none and is listed
+        // with the intact mask of its (unused) member.
+        let mut teeth = Vec::new();
+        let mut rows: Vec<(Member, u32, &str, f64)> = Vec::new();
+        let mut state_panels = Vec::new();
+        for t in s.damaged_teeth() {
+            let grid = pair.tooth_grid(t.member, slices, heights)?;
+            let mask = t.mask(&grid);
+            let frac = mask.removed_fraction(&grid, pair.wheel(t.member));
+            teeth.push(json!({
+                "member": t.member,
+                "tooth": t.tooth,
+                "kind": t.damage.kind(),
+                "damage": t.damage,
+                "removed_fraction": frac,
+                "removed_cells": mask.removed_cells(),
+            }));
+            rows.push((t.member, t.tooth, t.damage.kind(), frac));
+            if plot_dir.is_some() {
+                state_panels.push((
+                    format!(
+                        "{}: {} on {} tooth {} (removed volume {:.1} %)",
+                        s.name,
+                        t.damage.name(),
+                        t.member,
+                        t.tooth,
+                        100.0 * frac
+                    ),
+                    grid,
+                    mask,
+                ));
+            }
+        }
         let grid = pair.tooth_grid(s.member, slices, heights)?;
         let mask = s.mask(&grid);
         let frac = mask.removed_fraction(&grid, pair.wheel(s.member));
@@ -136,22 +171,36 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             "description": s.description,
             "removed_fraction": frac,
             "removed_cells": mask.removed_cells(),
+            "damaged_teeth": teeth,
         }));
-        text.push_str(&format!(
-            "{:10} {:7} {:>5} {:10} {:>9.4}  {}\n",
-            s.name, s.member, s.tooth, kind, frac, s.description
-        ));
+        // One row per damaged tooth (the state's name on each, the description on the first).
+        if rows.is_empty() {
+            rows.push((s.member, s.tooth, kind, frac));
+        }
+        for (i, (member, tooth, kind, frac)) in rows.into_iter().enumerate() {
+            let description = if i == 0 { s.description.as_str() } else { "" };
+            text.push_str(&format!(
+                "{:10} {:7} {:>5} {:10} {:>9.4}  {}\n",
+                s.name,
+                member.as_str(),
+                tooth,
+                kind,
+                frac,
+                description
+            ));
+        }
         if let Some(dir) = &plot_dir {
-            let panel = mask_panel(
-                format!(
-                    "{}: {} (removed volume {:.1} %)",
-                    s.name,
-                    kind,
-                    100.0 * frac
-                ),
-                &grid,
-                &mask,
-            );
+            if state_panels.is_empty() {
+                state_panels.push((
+                    format!("{}: {kind} (removed volume {:.1} %)", s.name, 100.0 * frac),
+                    grid,
+                    mask,
+                ));
+            }
+            let state_panels: Vec<Panel> = state_panels
+                .into_iter()
+                .map(|(title, grid, mask)| mask_panel(title, &grid, &mask))
+                .collect();
             // State names come from the catalogue: made safe file names, and distinct.
             let mut name = gear_experiment::write::safe_name(&s.name);
             while used.iter().any(|u| u.eq_ignore_ascii_case(&name)) {
@@ -159,13 +208,14 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             }
             used.push(name.clone());
             let path = crate::output::plot_in(dir, &format!("mask-{name}.{ext}"))?;
-            draw(&path, std::slice::from_ref(&panel), 700, 420)
+            let height = 420 * u32::try_from(state_panels.len()).unwrap_or(1).clamp(1, 16);
+            draw(&path, &state_panels, 700, height)
                 .with_context(|| format!("drawing {}", path.display()))?;
             if !ctx.json {
                 eprintln!("wrote {}", path.display());
             }
             plots.push(path.display().to_string());
-            panels.push(panel);
+            panels.extend(state_panels);
         }
     }
     if let Some(dir) = &plot_dir {
