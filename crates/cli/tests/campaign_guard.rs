@@ -136,7 +136,23 @@ fn bad_plans_fail_before_work_naming_the_key() {
             tiny("", "").replace("[45.0]", "[5000.0]"),
             vec!["campaign.speeds_rps[0]", "alias"],
         ),
+        // Issue 12: a catalogue state named `../x` made every case of it fail at the write;
+        // now refused when the plan is made (catalogue `evil.toml`, written below).
+        (
+            "unsafe-state-name",
+            tiny("catalogue = \"evil.toml\"", "").replace("\"BT3\", \"MT\"]", "\"../x\"]"),
+            vec![
+                "campaign.states[1]",
+                "\"../x\"",
+                "cannot name a case folder",
+            ],
+        ),
     ];
+    write(
+        &dir,
+        "evil.toml",
+        "[[state]]\nname = \"healthy\"\n\n[[state]]\nname = \"../x\"\ndamage = { kind = \"missing\" }\n",
+    );
     for (name, text, needles) in cases {
         let cfg = write(&dir, &format!("{name}.toml"), &text);
         fails_naming(&cfg, &out, &needles);

@@ -256,6 +256,30 @@ pub fn check_relative(rel: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Why `name` cannot be used as it stands as one component of a path below the output folder
+/// (`None` when it can): empty, `.` or `..`, a leading dot (a hidden file), a path separator
+/// (`/`, `\`), a drive colon `:`, a control character, or more than 200 bytes. Exactly the
+/// names [`safe_name`] would rewrite.
+pub fn unsafe_name_reason(name: &str) -> Option<&'static str> {
+    if name.is_empty() {
+        Some("it is empty")
+    } else if name == "." || name == ".." {
+        Some("`.` and `..` name folders, not a file")
+    } else if name.starts_with('.') {
+        Some("a leading dot makes a hidden file")
+    } else if name.contains(['/', '\\']) {
+        Some("a path separator (`/`, `\\`) would make it a path")
+    } else if name.contains(':') {
+        Some("`:` is a drive or stream separator on some systems")
+    } else if name.chars().any(char::is_control) {
+        Some("it holds a control character")
+    } else if name.len() > 200 {
+        Some("it is longer than 200 bytes")
+    } else {
+        None
+    }
+}
+
 /// A single file-name component made safe from an arbitrary label (a file stem, a state name):
 /// path separators, control characters and leading dots are replaced by `_`; an empty result
 /// becomes `_`. Distinct inputs may map to the same name: callers that need uniqueness check it.

@@ -387,6 +387,29 @@ impl CampaignConfig {
                     }
                 }
             }
+            // State names become folders of the case keys (`v0/45rps/<state>/r000`): a name
+            // that is not one safe path component is refused here, before any work, not at
+            // the first write.
+            for (i, name) in states.iter().enumerate() {
+                if let Some(why) = crate::write::unsafe_name_reason(name) {
+                    let key = match &c.states {
+                        Some(list) => format!(
+                            "campaign.states[{}]",
+                            list.iter()
+                                .position(|n| n.eq_ignore_ascii_case(name))
+                                .unwrap_or(i)
+                        ),
+                        None => "campaign.states".to_string(),
+                    };
+                    problems.push(Problem::new(
+                        key,
+                        format!(
+                            "state {name:?} of {} cannot name a case folder: {why}; rename it in the catalogue (letters, digits, `-`, `_`)",
+                            catalogue.origin
+                        ),
+                    ));
+                }
+            }
             if !states.iter().any(|s| s.eq_ignore_ascii_case("healthy")) {
                 problems.push(Problem::new(
                     "campaign.states",
