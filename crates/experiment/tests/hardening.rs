@@ -117,6 +117,7 @@ proptest! {
         sweep_len in 0usize..4,
         snr in prop_oneof![Just(f64::NAN), -50.0..80.0f64],
         fraction in prop_oneof![Just(0.0), Just(1.0), 0.01..0.99f64],
+        overrides in proptest::collection::btree_map(override_key(), override_value(), 0..3),
     ) {
         let mut sweep = std::collections::BTreeMap::new();
         if sweep_len > 0 {
@@ -142,19 +143,133 @@ proptest! {
                 detectors: vec!["traditional".into(), "sensitive".into()],
                 keep_records: false,
             },
-            overrides: Default::default(),
+            overrides: overrides.into_iter().collect(),
             sweep,
         };
         if let Ok(r) = cfg.resolve_with("prop.toml", None) {
             let plan = Plan::new(&r);
-            for case in plan.iter().take(64) {
+            let sb = sandbox("plan");
+            let out = OutDir::create(sb.join("out")).unwrap();
+            let root = out.root().canonicalize().unwrap();
+            for case in plan.iter().take(16) {
                 let key = case.key();
                 prop_assert!(write::check_relative(Path::new(&key)).is_ok(), "{key:?}");
                 for rel in [format!("cases/{key}.json"), format!("cases/{key}.sa.npy")] {
                     prop_assert!(write::check_relative(Path::new(&rel)).is_ok(), "{rel:?}");
+                    // The store writes exactly these names: they land below the root.
+                    let p = out.write(&rel, b"x");
+                    prop_assert!(p.is_ok(), "{rel:?}: {:?}", p.err());
+                    let c = p.unwrap().canonicalize().unwrap();
+                    prop_assert!(c.starts_with(&root), "{rel:?} -> {}", c.display());
+                }
+            }
+            let beside: Vec<PathBuf> = tree(&sb).into_iter().filter(|p| !p.starts_with("out")).collect();
+            prop_assert!(beside.is_empty(), "written outside: {beside:?}");
+            let _ = std::fs::remove_dir_all(&sb);
+        }
+    }
+
+    /// Issue 12: a catalogue state named `..`, `a/b`, `.x` or holding other characters that
+    /// cannot name a folder made every case of it fail at the first write. Reference: the
+    /// rule of `write::unsafe_name_reason` (a name `safe_name` leaves unchanged is one safe
+    /// path component). A user catalogue with a random state name, selected by the campaign
+    /// (listed or implicitly), is either refused before any work naming `campaign.states`, or
+    /// the name is a safe component; the planner never panics.
+    #[test]
+    fn catalogue_state_names_that_cannot_name_a_folder_are_refused_at_plan_time(
+        name in hostile_name(),
+        listed in any::<bool>(),
+    ) {
+        let sb = sandbox("catalogue");
+        let quoted = toml::Value::String(name.clone()).to_string();
+        let catalogue = format!(
+            "[[state]]\nname = \"healthy\"\n\n[[state]]\nname = {quoted}\ndamage = {{ kind = \"missing\" }}\n"
+        );
+        let path = sb.join("faults.toml");
+        std::fs::write(&path, catalogue).unwrap();
+        let mut cfg = prop_campaign();
+        cfg.campaign.catalogue = Some(path);
+        if listed {
+            cfg.campaign.states = Some(vec!["healthy".into(), name.clone()]);
+        }
+        let unsafe_name = write::unsafe_name_reason(&name).is_some();
+        match cfg.resolve_with("prop.toml", None) {
+            Ok(r) => {
+                prop_assert!(!unsafe_name, "{name:?} accepted");
+                prop_assert!(r.states.iter().all(|s| write::unsafe_name_reason(s).is_none()));
+                prop_assert_eq!(write::safe_name(&name), name.clone());
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                if unsafe_name {
+                    // Refused by the plan check (or by the catalogue itself, e.g. an empty or
+                    // duplicate name): never accepted.
+                    prop_assert!(
+                        msg.contains("campaign.states") || msg.contains("faults.toml"),
+                        "{name:?}: {msg}"
+                    );
+                    if listed && msg.contains("cannot name a case folder") {
+                        prop_assert!(msg.contains("campaign.states[1]"), "{msg}");
+                    }
                 }
             }
         }
+        let _ = std::fs::remove_dir_all(&sb);
+    }
+}
+
+/// Model config keys a campaign may override, and two it may not (set per case).
+fn override_key() -> impl Strategy<Value = String> {
+    prop_oneof![
+        Just("simulation.snr_db".to_string()),
+        Just("simulation.sample_rate_hz".to_string()),
+        Just("simulation.transient_s".to_string()),
+        Just("simulation.tach_pulses_per_rev".to_string()),
+        Just("simulation.speed_rps".to_string()),
+        Just("gear.face_width_mm".to_string()),
+        Just("gear.teeth_pinion".to_string()),
+        Just("stiffness.slices".to_string()),
+        Just("no.such.key".to_string()),
+    ]
+}
+
+/// Hostile TOML values: non-finite, huge, tiny, negative, of the wrong type.
+fn override_value() -> impl Strategy<Value = toml::Value> {
+    prop_oneof![
+        Just(toml::Value::Float(f64::NAN)),
+        Just(toml::Value::Float(f64::INFINITY)),
+        Just(toml::Value::Float(1e300)),
+        Just(toml::Value::Float(1e-300)),
+        Just(toml::Value::Float(-1.0)),
+        Just(toml::Value::Integer(0)),
+        Just(toml::Value::Integer(i64::MAX)),
+        Just(toml::Value::String("../x".into())),
+        (-1e6..1e6f64).prop_map(toml::Value::Float),
+        (0i64..100_000).prop_map(toml::Value::Integer),
+    ]
+}
+
+/// A small valid campaign (the shipped model and catalogue).
+fn prop_campaign() -> CampaignConfig {
+    CampaignConfig {
+        campaign: CampaignSection {
+            name: "prop".into(),
+            model_config: None,
+            catalogue: None,
+            speeds_rps: vec![45.0],
+            states: None,
+            records_per_state: 1,
+            healthy_records: 3,
+            seconds_per_record: 0.5,
+            revs_per_block: None,
+            seed: 7,
+            train_fraction: 0.5,
+            channel: "vertical".into(),
+            detectors: vec!["traditional".into(), "sensitive".into()],
+            keep_records: false,
+        },
+        overrides: Default::default(),
+        sweep: Default::default(),
     }
 }
 
