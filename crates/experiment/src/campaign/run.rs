@@ -261,11 +261,18 @@ pub fn run(
     outcome.computed = computed.into_inner();
     outcome.failures = failures.into_inner().unwrap_or_default();
     outcome.failures.sort();
-    // The whole campaign (every shard): what is still missing?
-    outcome.missing = plan
-        .iter()
-        .filter(|c| !matches!(store::find(out.root(), c), Found::Current(_)))
+    // The whole campaign (every shard): what is still missing? This shard's cases are known
+    // (reused or computed now, else failed); another shard's count when their completion
+    // marker has the current hash (their own runs and `merge` verify the arrays).
+    let own_missing = outcome
+        .shard_cases
+        .saturating_sub(outcome.reused + outcome.computed);
+    let others_missing = (0..plan.len())
+        .filter(|&i| !opts.shard.owns(i))
+        .filter_map(|i| plan.case(i))
+        .filter(|c| !store::has_current_marker(out.root(), c))
         .count();
+    outcome.missing = own_missing + others_missing;
     outcome.wall_s = started.elapsed().as_secs_f64();
     Ok(outcome)
 }

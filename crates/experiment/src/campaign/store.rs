@@ -130,6 +130,27 @@ pub fn find(dir: &Path, case: &Case) -> Found {
     }
 }
 
+/// The fields of a case file that say whether it is complete and current.
+#[derive(Deserialize)]
+struct Marker {
+    format: String,
+    version: u32,
+    hash: String,
+}
+
+/// True when `case` has a completion marker of the current format and hash in `dir` (its
+/// `.json`), without reading its arrays or verifying their checksum: enough to count the cases
+/// of other shards, which their own runs (and `merge`) verify.
+pub fn has_current_marker(dir: &Path, case: &Case) -> bool {
+    let json = dir.join("cases").join(format!("{}.json", case.key()));
+    std::fs::read_to_string(&json)
+        .ok()
+        .and_then(|t| serde_json::from_str::<Marker>(&t).ok())
+        .is_some_and(|m| {
+            m.format == CASE_FORMAT && m.version == CASE_VERSION && m.hash == case.hash
+        })
+}
+
 /// Reads one case result file and its SAs, verifying the arrays' checksum.
 pub fn read_file(json: &Path) -> Result<CaseResult> {
     let text = std::fs::read_to_string(json).map_err(|e| Error::io("reading", json, e))?;
@@ -268,5 +289,46 @@ impl Lock {
 impl Drop for Lock {
     fn drop(&mut self) {
         let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// The marker check counts other shards' cases from their JSON alone. Reference: a case
+    /// file of the current format and hash (no `.sa.npy` at all: the arrays are not read) is
+    /// current; another hash, another version, garbage or no file is not.
+    #[test]
+    fn the_completion_marker_alone_says_current() {
+        let dir = std::env::temp_dir().join(format!("gearlab-marker-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let case = Case {
+            index: 0,
+            variant: 0,
+            speed_rps: 45.0,
+            state: "healthy".into(),
+            record: 0,
+            seed: 1,
+            hash: "00000000000000aa".into(),
+        };
+        let json = dir.join("cases").join(format!("{}.json", case.key()));
+        std::fs::create_dir_all(json.parent().unwrap()).unwrap();
+        assert!(!has_current_marker(&dir, &case), "no file");
+        let marker = |version: u32, hash: &str| {
+            format!(
+                r#"{{"format": "{CASE_FORMAT}", "version": {version}, "hash": "{hash}", "key": "k"}}"#
+            )
+        };
+        std::fs::write(&json, marker(CASE_VERSION, "00000000000000aa")).unwrap();
+        assert!(has_current_marker(&dir, &case));
+        std::fs::write(&json, marker(CASE_VERSION, "00000000000000bb")).unwrap();
+        assert!(!has_current_marker(&dir, &case), "other hash");
+        std::fs::write(&json, marker(CASE_VERSION + 1, "00000000000000aa")).unwrap();
+        assert!(!has_current_marker(&dir, &case), "other version");
+        std::fs::write(&json, "{ not json").unwrap();
+        assert!(!has_current_marker(&dir, &case), "garbage");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
