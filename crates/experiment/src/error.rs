@@ -84,6 +84,14 @@ pub enum Error {
         /// A hint listing what exists (starts with `; ` or is empty).
         hint: String,
     },
+    /// A bad argument or input value: the option, field or file at fault and what is wrong.
+    #[error("{key}: {message}")]
+    Input {
+        /// The option, field or file (`--bandwidth-orders`, `--healthy`, `model … spread`).
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
     /// An error of a lower crate, with what was being done.
     #[error("{context}: {source}")]
     Context {

@@ -15,6 +15,8 @@
 //!   sharded, locked, checksummed), and the streamed evaluation;
 //! - the **bounds** of one simulated record ([`bounds`]: samples, integrator steps, gearmesh
 //!   and tachometer against the Nyquist frequency), checked before any work starts;
+//! - **health models on measured files** ([`health`]): the analysis, fit and score of
+//!   `gearlab fit`/`score`/`evaluate` and of the Python `HealthModel`, one implementation;
 //! - the one module every write goes through ([`write`]): confined below the output folder,
 //!   exclusive temporary file then rename, cleaned up on error.
 //!
@@ -36,6 +38,7 @@ pub mod campaign;
 pub mod config;
 pub mod error;
 pub mod hash;
+pub mod health;
 pub mod scenario;
 pub mod signal;
 pub mod write;

@@ -317,6 +317,23 @@ fn read<'py>(py: Python<'py>, path: PathBuf, rig: Option<PathBuf>) -> PyResult<B
     measurement_dict(py, m, &rig)
 }
 
+/// The image periods of a shaft turning at `ratio_to_tach` × the tachometer shaft, given the
+/// ratios of the rig's other shafts: the block periods (in revolutions of this shaft) at which
+/// another shaft's orders fold onto this shaft's SA, as `gearlab fit` computes them for the
+/// own-orders HIs (pass them to `HealthModel.fit_sa(..., image_periods=)`).
+#[pyfunction]
+fn image_periods(ratio_to_tach: f64, other_ratios: Vec<f64>) -> PyResult<Vec<u32>> {
+    if !(ratio_to_tach.is_finite() && ratio_to_tach > 0.0)
+        || other_ratios.iter().any(|r| !(r.is_finite() && *r > 0.0))
+    {
+        return Err(invalid("the ratios must be positive numbers"));
+    }
+    Ok(health_indicator::image_periods(
+        ratio_to_tach,
+        &other_ratios,
+    ))
+}
+
 /// Pulse times (s) of a raw tachometer signal sampled at fs_hz (Hz): a Schmitt trigger at
 /// `threshold` (default: midway between the signal's 0.1 % and 99.9 % levels) with a
 /// hysteresis of `hysteresis` × the low-to-high range; each time is interpolated linearly
@@ -775,7 +792,8 @@ fn row_dict<'py>(py: Python<'py>, r: &health::ScoreRow) -> PyResult<Bound<'py, P
     d.set_item("teeth", r.teeth)?;
     d.set_item("traditional_hi_sigma", r.traditional_hi_sigma)?;
     d.set_item("sensitive_hi_sigma", r.sensitive_hi_sigma)?;
-    d.set_item("calibration", r.calibration)?;
+    d.set_item("own_hi_sigma", r.own_hi_sigma)?;
+    d.set_item("calibration", &r.calibration)?;
     d.set_item("speed_hz", r.speed_hz)?;
     let f = PyDict::new(py);
     for (k, v) in &r.features {
@@ -842,9 +860,12 @@ impl HealthModel {
     }
 
     fn baseline_of(&self, g: &GearRef) -> Option<EnsembleBaseline> {
-        Provenance::of(&self.set)
-            .ok()
-            .and_then(|p| p.baselines.get(&format!("{}/{}", g.shaft, g.gear)).cloned())
+        // `fit_sa` models record only their baselines, not a full provenance
+        let key = format!("{}/{}", g.shaft, g.gear);
+        serde_json::from_value::<EnsembleBaseline>(
+            self.set.provenance.get("baselines")?.get(&key)?.clone(),
+        )
+        .ok()
     }
 }
 
@@ -875,22 +896,26 @@ impl HealthModel {
             channel,
             shafts: shafts.unwrap_or_default(),
             revs_per_block,
-            calibration: health::calibration(calibration).map_err(err)?,
+            calibration: health::calibration(calibration).map_err(|e| err(e.into()))?,
             bandwidth_orders,
         };
-        let rig_path = rig.display().to_string();
         let set = py
-            .detach(|| health::fit_files(r, &rig_path, &files, &o))
+            .detach(|| health::fit_files(&r, &rig, &files, &o))
             .map_err(err)?;
         Ok(Self { set })
     }
 
-    /// Fits both HIs of one gear (`teeth` teeth, on a shaft carrying `shaft_teeth`) on healthy
-    /// synchronous averages given as a 2-D array (one SA per row, 2^k samples each). `groups`
-    /// (one label per row) is needed by leave-one-file-out calibration. Such a model scores
-    /// arrays (`score(sa)`), not files (it records no rig).
+    /// Fits the models of one gear (`teeth` teeth, on a shaft carrying `shaft_teeth`) on
+    /// healthy synchronous averages given as a 2-D array (one SA per row, 2^k samples each).
+    /// `groups` (one label per row: the file of each block) is needed by leave-one-file-out
+    /// calibration. With `speed_hz` (the mean shaft speed, rev/s) the models are those `gearlab
+    /// fit` fits for that gear from the same blocks: every HI (traditional, sensitive, own
+    /// orders with `image_periods`), one reference of label `condition`, the file calibration
+    /// and the shaft's shaft-order HI; without it, the traditional and the sensitive HI with
+    /// block calibration only. Such a model scores arrays (`score(sa)`), not files (it records
+    /// no rig).
     #[staticmethod]
-    #[pyo3(signature = (sa, teeth, shaft_teeth=None, bandwidth_orders=None, calibration="leave-one-out", groups=None, rig="arrays", shaft="shaft"))]
+    #[pyo3(signature = (sa, teeth, shaft_teeth=None, bandwidth_orders=None, calibration="leave-one-out", groups=None, rig="arrays", shaft="shaft", speed_hz=None, condition="default", image_periods=None))]
     #[allow(clippy::too_many_arguments)]
     fn fit_sa(
         py: Python<'_>,
@@ -902,34 +927,49 @@ impl HealthModel {
         groups: Option<Vec<String>>,
         rig: &str,
         shaft: &str,
+        speed_hz: Option<f64>,
+        condition: &str,
+        image_periods: Option<Vec<u32>>,
     ) -> PyResult<Self> {
         let Rows::Two(blocks) = rows("sa", &sa)? else {
             return Err(invalid("sa must be 2-D: one healthy SA per row"));
         };
-        let cal = health::calibration(calibration).map_err(err)?;
+        let cal = health::calibration(calibration).map_err(|e| err(e.into()))?;
+        if let Some(v) = speed_hz {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(format!(
+                    "speed_hz must be a positive number of rev/s, got {v}"
+                )));
+            }
+        }
+        if let Some(g) = &groups {
+            if g.len() != blocks.len() {
+                return Err(invalid(format!(
+                    "groups has {} labels for {} SAs: give one per row",
+                    g.len(),
+                    blocks.len()
+                )));
+            }
+        }
         let shaft_teeth = shaft_teeth.unwrap_or_else(|| vec![teeth]);
-        let gear = GearRef::new(rig, shaft, &health::gear_name(teeth), teeth);
-        let params = FeatureParams {
-            bandwidth_orders,
-            ..FeatureParams::default()
+        let src = health::SaSource {
+            rig,
+            shaft,
+            speed_hz,
+            condition,
+            image_periods: image_periods.unwrap_or_default(),
         };
         let set = py
-            .detach(|| -> crate::Result<ModelSet> {
-                let recs = blocks
-                    .iter()
-                    .map(|b| health_indicator::Features::compute(b, &gear, &shaft_teeth, &params))
-                    .collect::<health_indicator::Result<Vec<_>>>()?;
-                let his: [&dyn HealthIndicator; 2] = [&TraditionalHi, &SensitiveHi::default()];
-                let mut models = Vec::new();
-                for hi in his {
-                    models.push(hi.fit_grouped(&recs, cal, groups.as_deref())?);
-                }
-                let mut set = ModelSet::from_models(models);
-                let base = EnsembleBaseline::fit(&recs)?;
-                set.provenance = serde_json::json!({
-                    "baselines": { format!("{shaft}/{}", gear.gear): base },
-                });
-                Ok(set)
+            .detach(|| {
+                health::fit_sa(
+                    &blocks,
+                    teeth,
+                    &shaft_teeth,
+                    bandwidth_orders,
+                    cal,
+                    groups.as_deref(),
+                    &src,
+                )
             })
             .map_err(err)?;
         Ok(Self { set })
@@ -1017,17 +1057,8 @@ impl HealthModel {
                             &model.shaft_teeth,
                             &model.params,
                         )?;
-                        let mut feats: BTreeMap<String, f64> = f
-                            .names
-                            .iter()
-                            .zip(&f.values)
-                            .filter(|(n, _)| {
-                                all_features || !n.starts_with("seg") || n.ends_with(".rms")
-                            })
-                            .map(|(n, v)| (n.clone(), *v))
-                            .collect();
-                        let (trad, sens, cal) =
-                            health::score_features(set, baseline.as_ref(), &f, &mut feats)?;
+                        let features = health::shown_features(&f, baseline.as_ref(), all_features);
+                        let (trad, sens, own, cal) = health::score_features(set, &f)?;
                         Ok(health::ScoreRow {
                             file: String::new(),
                             block: b,
@@ -1036,8 +1067,9 @@ impl HealthModel {
                             teeth: model.gear.teeth,
                             traditional_hi_sigma: trad,
                             sensitive_hi_sigma: sens,
+                            own_hi_sigma: own,
                             calibration: cal,
-                            features: feats,
+                            features,
                             speed_hz: f64::NAN,
                         })
                     })
@@ -1125,6 +1157,7 @@ fn _gearlab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(read, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(tach_pulses, m)?)?;
+    m.add_function(wrap_pyfunction!(image_periods, m)?)?;
     m.add_function(wrap_pyfunction!(tachorpm, m)?)?;
     m.add_function(wrap_pyfunction!(tsa, m)?)?;
     m.add_function(wrap_pyfunction!(regular, m)?)?;

@@ -60,25 +60,15 @@ def test_condition_metrics_without_baseline_use_the_record_itself():
     assert cm["rms"] == pytest.approx(np.sqrt(np.mean(sa**2)), rel=1e-12)
 
 
-# Known defect (issue #15/#14, open): `gearlab fit` now fits condition-aware model sets (file-level
-# calibration, own-orders and image HIs; model format 2), while the bindings' HealthModel.fit
-# still carries a copy of the earlier fit glue (crates/python/src/health.rs). Until that glue
-# moves into gear-experiment and both call it, these comparisons fail; strict, so they turn
-# red again the moment they pass.
-_FIT_DIVERGES = pytest.mark.xfail(
-    strict=True,
-    reason="HealthModel.fit/save do not yet follow the condition-aware `gearlab fit` (model format 2)",
-)
-
-
-@_FIT_DIVERGES
 def test_fit_equals_gearlab_fit(phm_model):
+    # Reference: the model file `gearlab fit` wrote with the same options (both call
+    # gear_experiment::health).
     m = gearlab.HealthModel.fit([HEALTHY], rig=PHM_RIG, shafts=["idler"], revs_per_block=2)
     assert json.loads(m.to_json()) == json.loads(phm_model.read_text())
 
 
-@_FIT_DIVERGES
 def test_a_cli_model_round_trips_byte_for_byte(phm_model, tmp_path):
+    # Reference: the CLI's model file itself.
     m = gearlab.HealthModel.load(phm_model)
     out = tmp_path / "again.json"
     m.save(out)
@@ -118,11 +108,14 @@ def test_scoring_arrays_equals_scoring_the_file(phm_model, faulty_blocks):
         m.score(blocks)
 
 
-@_FIT_DIVERGES
 def test_fit_sa_gives_the_models_of_gearlab_fit(phm_model):
-    # Reference: the CLI's model of idler/z24, fitted on the same blocks' features.
+    # Reference: the CLI's models of idler/z24, fitted on the same blocks' features, with the
+    # training file's shaft speed and the image periods of the rig's other shafts.
     cli_set = json.loads(phm_model.read_text())
     setup = cli_set["provenance"]["shafts"]["idler"]
+    shafts = cli_set["provenance"]["rig"]["shafts"]
+    others = [s["ratio_to_tach"] for k, s in shafts.items() if k != "idler"]
+    images = gearlab.image_periods(shafts["idler"]["ratio_to_tach"], others)
     rec = gearlab.read(HEALTHY, rig=PHM_RIG)
     p = gearlab.tach_pulses(rec["tach"], rec["fs_hz"])
     blocks = gearlab.tsa(rec["channels"]["input_side"], rec["fs_hz"], p, pulses_per_rev=10,
@@ -130,7 +123,11 @@ def test_fit_sa_gives_the_models_of_gearlab_fit(phm_model):
                          revs_per_block=2)
     m = gearlab.HealthModel.fit_sa(blocks, 24, shaft_teeth=IDLER,
                                    bandwidth_orders=setup["bandwidth_orders"],
-                                   rig=cli_set["provenance"]["rig"]["name"], shaft="idler")
+                                   rig=cli_set["provenance"]["rig"]["name"], shaft="idler",
+                                   speed_hz=setup["training_speed_hz"][0],
+                                   groups=[HEALTHY.name] * blocks.shape[0],
+                                   image_periods=images)
     mine = json.loads(m.to_json())["models"]
-    theirs = [x for x in cli_set["models"] if x["gear"]["gear"] == "z24"]
+    theirs = [x for x in cli_set["models"]
+              if x["gear"]["gear"] in ("z24", "shaft_orders") and x["gear"]["shaft"] == "idler"]
     assert mine == theirs

@@ -5,6 +5,7 @@ from ._gearlab import (
     condition_metrics as condition_metrics,
     difference as difference,
     envelope as envelope,
+    image_periods as image_periods,
     read as read,
     regular as regular,
     residual as residual,

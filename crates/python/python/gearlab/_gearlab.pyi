@@ -78,6 +78,7 @@ def analyze(
 ) -> Analysis:
     """The order-tracking chain of `gearlab analyze` on one file."""
 
+def image_periods(ratio_to_tach: float, other_ratios: Sequence[float]) -> List[int]: ...
 def tach_pulses(
     tach: ArrayLike, fs_hz: float, threshold: Optional[float] = None, hysteresis: float = 0.1
 ) -> F64:
@@ -169,6 +170,9 @@ class HealthModel:
         groups: Optional[Sequence[str]] = None,
         rig: str = "arrays",
         shaft: str = "shaft",
+        speed_hz: Optional[float] = None,
+        condition: str = "default",
+        image_periods: Optional[Sequence[int]] = None,
     ) -> HealthModel: ...
     @staticmethod
     def load(path: PathLike) -> HealthModel: ...

@@ -1,0 +1,821 @@
+//! Health models on measured files, as `gearlab fit`, `gearlab score` and `gearlab evaluate`
+//! run them, and as the Python bindings' `HealthModel` runs them: one implementation for all.
+//!
+//! - **Analysis**: every file goes through the order-tracking pipeline once per shaft
+//!   (tachometer → angular resampling → synchronous averages of `revs_per_block` revolutions,
+//!   [`analyse_file`]); every block of every shaft gives one feature record per gear on that
+//!   shaft ([`file_records`]).
+//! - **Fit** ([`fit_analysed`], or [`fit_inputs`] from files): one healthy reference per
+//!   condition label and speed group (health-indicator's [`fit_set`]), and the [`Provenance`]
+//!   needed to score new files the same way: the rig, the channel, the block length, and per
+//!   shaft the samples per revolution and the bandwidth in orders ([`ShaftSetup`]).
+//! - **Score** ([`score_file`], [`score_rows`]): a file against the reference of its label and
+//!   nearest trained speed, with its localisation.
+//!
+//! Errors are typed ([`Error`]); nothing here prints. Questionable but legal inputs are
+//! returned as warnings ([`rig_warnings`], [`ShaftBlocks::notes`], [`Scored::warnings`]).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use health_indicator::condition::DEFAULT_CONDITION;
+use health_indicator::localise::shaft_order_features;
+use health_indicator::{
+    EnsembleBaseline, Expect, FeatureParams, Features, FileDiagnosis, FileRecords, GearRef,
+    ManifestNeeds, ModelSet, Role, ShaftRecords, diagnose, fit_set, image_periods, parse_manifest,
+};
+use order_tracking::{AnalysisOptions, Measurement, Rig, analyze, read_measurement};
+use serde::{Deserialize, Serialize};
+
+pub use health_indicator::CalibrationMethod;
+
+use crate::error::{Error, Result, ResultExt};
+
+/// How one shaft was analysed, so that new files are analysed the same way.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ShaftSetup {
+    /// Samples per revolution of the SA.
+    pub samples_per_rev: usize,
+    /// Bandwidth of the sensitive HI in orders.
+    pub bandwidth_orders: u32,
+    /// Teeth of the gears on the shaft.
+    pub gear_teeth: Vec<u32>,
+    /// Lowest and highest mean speed of the shaft over the healthy training files, rev/s
+    /// (absent in models written before it was recorded).
+    #[serde(default)]
+    pub training_speed_hz: Option<[f64; 2]>,
+}
+
+/// What a fit records in the model file besides the models (`provenance`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    /// The rig as loaded.
+    pub rig: Rig,
+    /// The rig file.
+    pub rig_path: String,
+    /// Vibration channel.
+    pub channel: String,
+    /// Revolutions per block.
+    pub revs_per_block: usize,
+    /// Per shaft: how it was analysed.
+    pub shafts: BTreeMap<String, ShaftSetup>,
+    /// The healthy training files.
+    pub healthy_files: Vec<String>,
+    /// The condition label of each training file (same order; absent in older models).
+    #[serde(default)]
+    pub conditions: Vec<String>,
+    /// NA4/NB4 ensemble baselines per gear (`shaft/gear`).
+    pub baselines: BTreeMap<String, EnsembleBaseline>,
+}
+
+impl Provenance {
+    /// The provenance of a model set written by a fit of this module (`gearlab fit`).
+    pub fn of(set: &ModelSet, origin: &str) -> Result<Self> {
+        serde_json::from_value(set.provenance.clone()).map_err(|e| Error::Parse {
+            origin: origin.to_string(),
+            message: format!(
+                "no fit provenance (rig, channel, shafts: {e}); was it written by `gearlab fit`?"
+            ),
+        })
+    }
+}
+
+/// Loads a model set and its provenance.
+pub fn load_model(path: &Path) -> Result<(ModelSet, Provenance)> {
+    let set = ModelSet::load(path)?;
+    let prov = Provenance::of(&set, &path.display().to_string())?;
+    Ok((set, prov))
+}
+
+/// The SAs of one file on one shaft.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShaftBlocks {
+    /// File name (for reports and group splits).
+    pub file: String,
+    /// Mean shaft speed (rev/s).
+    pub speed_hz: f64,
+    /// Highest order with measured content (anti-alias cut-off or Nyquist over speed).
+    pub top_order: u32,
+    /// Samples per revolution.
+    pub samples_per_rev: usize,
+    /// One SA per block.
+    pub blocks: Vec<Vec<f64>>,
+    /// How the file was read, when a reader had to decide ([`Measurement::notes`]).
+    pub notes: Vec<String>,
+}
+
+/// Gear name used in models and reports: `z<teeth>`.
+pub fn gear_name(teeth: u32) -> String {
+    format!("z{teeth}")
+}
+
+/// The gear reference of a gear of `teeth` teeth on `shaft` of `rig`.
+pub fn gear_ref(rig: &Rig, shaft: &str, teeth: u32) -> GearRef {
+    GearRef::new(&rig.name, shaft, &gear_name(teeth), teeth)
+}
+
+/// File name used in reports and as the file's identity in a fit.
+pub fn file_name(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| path.display().to_string())
+}
+
+/// The calibration method named as on the command line (`leave-one-out`, `in-sample`,
+/// `leave-one-file-out`).
+pub fn calibration(name: &str) -> Result<CalibrationMethod> {
+    match name {
+        "leave-one-out" => Ok(CalibrationMethod::LeaveOneOut),
+        "in-sample" => Ok(CalibrationMethod::InSample),
+        "leave-one-file-out" => Ok(CalibrationMethod::LeaveOneGroupOut),
+        other => Err(Error::Input {
+            key: "calibration".into(),
+            message: format!(
+                "must be leave-one-out, in-sample or leave-one-file-out, got {other:?}"
+            ),
+        }),
+    }
+}
+
+/// The pipeline on one already read measurement for one shaft.
+pub fn measurement_blocks(
+    m: &Measurement,
+    rig: &Rig,
+    shaft: &str,
+    channel: Option<&str>,
+    revs_per_block: usize,
+    samples_per_rev: Option<usize>,
+) -> Result<ShaftBlocks> {
+    let opts = AnalysisOptions {
+        shaft: Some(shaft.to_string()),
+        channel: channel.map(String::from),
+        revs_per_block: Some(revs_per_block),
+        samples_per_rev,
+        ..AnalysisOptions::default()
+    };
+    let a = analyze(m, rig, &opts)
+        .ctx(|| format!("analysing {} on shaft {shaft}", m.source.display()))?;
+    let nyq = 0.5 * m.fs_hz;
+    let top_hz = a.anti_alias_cutoff_hz.unwrap_or(nyq).min(nyq);
+    Ok(ShaftBlocks {
+        file: file_name(&m.source),
+        speed_hz: a.speed_hz,
+        top_order: ((top_hz / a.speed_hz).floor() as u32)
+            .min((a.samples_per_rev / 2).saturating_sub(1) as u32),
+        samples_per_rev: a.samples_per_rev,
+        blocks: a.blocks.into_iter().map(|b| b.sa).collect(),
+        notes: m.notes.clone(),
+    })
+}
+
+/// Reads a file with `rig` (the path in errors).
+pub fn read_file(path: &Path, rig: &Rig) -> Result<Measurement> {
+    read_measurement(path, rig).ctx(|| format!("reading {}", path.display()))
+}
+
+/// Runs the pipeline on one file for one shaft.
+pub fn shaft_blocks(
+    path: &Path,
+    rig: &Rig,
+    shaft: &str,
+    channel: Option<&str>,
+    revs_per_block: usize,
+    samples_per_rev: Option<usize>,
+) -> Result<ShaftBlocks> {
+    let m = read_file(path, rig)?;
+    measurement_blocks(&m, rig, shaft, channel, revs_per_block, samples_per_rev)
+}
+
+/// Feature records of every block of `sb` for one gear.
+pub fn block_features(
+    sb: &ShaftBlocks,
+    gear: &GearRef,
+    shaft_teeth: &[u32],
+    params: &FeatureParams,
+) -> Result<Vec<Features>> {
+    sb.blocks
+        .iter()
+        .enumerate()
+        .map(|(i, sa)| {
+            Features::compute(sa, gear, shaft_teeth, params)
+                .ctx(|| format!("{} block {i}, gear {gear}", sb.file))
+        })
+        .collect()
+}
+
+/// Loads a rig, with the file name in errors.
+pub fn load_rig(path: &Path) -> Result<Rig> {
+    Rig::load(path).ctx(|| format!("loading rig {}", path.display()))
+}
+
+/// The rig's questionable but legal choices as `field: message` lines (`Rig::warnings`).
+pub fn rig_warnings(rig: &Rig, origin: &str) -> Vec<String> {
+    rig.warnings()
+        .iter()
+        .map(|p| format!("rig {origin}, {}: {}", p.field, p.message))
+        .collect()
+}
+
+/// The shafts to use: `wanted` (checked against the rig) or every shaft.
+pub fn shafts_of(rig: &Rig, wanted: &[String]) -> Result<Vec<String>> {
+    if wanted.is_empty() {
+        return Ok(rig.shafts.keys().cloned().collect());
+    }
+    for s in wanted {
+        if !rig.shafts.contains_key(s) {
+            return Err(Error::NotFound {
+                what: format!("shaft of rig {}", rig.name),
+                name: s.clone(),
+                hint: format!(
+                    "; shafts: {}",
+                    rig.shafts.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
+            });
+        }
+    }
+    Ok(wanted.to_vec())
+}
+
+/// The channel to use: `wanted` or the rig's default.
+pub fn channel_of(rig: &Rig, wanted: Option<&str>) -> Result<String> {
+    match wanted {
+        Some(c) => Ok(c.to_string()),
+        None => Ok(rig
+            .default_channel_name()
+            .ok_or_else(|| Error::Input {
+                key: "channel".into(),
+                message: format!("rig {} has no default channel: give one", rig.name),
+            })?
+            .to_string()),
+    }
+}
+
+/// A file to analyse, with its manifest labels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Input {
+    /// The file (resolved against the manifest's folder).
+    pub path: PathBuf,
+    /// Condition label.
+    pub label: String,
+    /// Health state (manifests with a `state` column).
+    pub state: Option<String>,
+    /// Training or test (manifests with a `split` column).
+    pub role: Option<Role>,
+    /// Expected diagnosis (manifests with an `expect` column).
+    pub expect: Option<Expect>,
+}
+
+/// Files given by path: label [`DEFAULT_CONDITION`].
+pub fn plain_inputs(files: &[PathBuf]) -> Vec<Input> {
+    files
+        .iter()
+        .map(|p| Input {
+            path: p.clone(),
+            label: DEFAULT_CONDITION.to_string(),
+            state: None,
+            role: None,
+            expect: None,
+        })
+        .collect()
+}
+
+/// Reads a manifest; paths are resolved against its folder; a file listed twice is refused.
+pub fn manifest_inputs(path: &Path, needs: ManifestNeeds) -> Result<Vec<Input>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io("reading manifest", path, e))?;
+    let rows = parse_manifest(&text, needs).ctx(|| format!("manifest {}", path.display()))?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let mut out: Vec<Input> = Vec::with_capacity(rows.len());
+    for r in rows {
+        let p = base.join(&r.path);
+        if out.iter().any(|i| i.path == p) {
+            return Err(Error::Input {
+                key: format!("manifest {} row {}, column `path`", path.display(), r.line),
+                message: format!("{} is listed twice", p.display()),
+            });
+        }
+        out.push(Input {
+            path: p,
+            label: r.condition,
+            state: r.state,
+            role: r.role,
+            expect: r.expect,
+        });
+    }
+    Ok(out)
+}
+
+/// Every shaft of one file, analysed once (the file is read once); `spr` fixes (or, when
+/// absent, records) the samples per revolution of each shaft.
+pub fn analyse_file(
+    path: &Path,
+    rig: &Rig,
+    shafts: &[String],
+    channel: &str,
+    revs_per_block: usize,
+    spr: &mut BTreeMap<String, usize>,
+) -> Result<Vec<(String, ShaftBlocks)>> {
+    let m = read_file(path, rig)?;
+    let mut out = Vec::with_capacity(shafts.len());
+    for shaft in shafts {
+        let sb = measurement_blocks(
+            &m,
+            rig,
+            shaft,
+            Some(channel),
+            revs_per_block,
+            spr.get(shaft).copied(),
+        )?;
+        spr.entry(shaft.clone()).or_insert(sb.samples_per_rev);
+        out.push((shaft.clone(), sb));
+    }
+    Ok(out)
+}
+
+/// The feature records of one analysed file: per shaft, every gear's block features and the
+/// shaft-order features, with the bandwidth `bw[shaft]`.
+pub fn file_records(
+    label: &str,
+    analysed: &[(String, ShaftBlocks)],
+    rig: &Rig,
+    bw: &BTreeMap<String, u32>,
+) -> Result<FileRecords> {
+    let mut shafts = Vec::with_capacity(analysed.len());
+    let mut file = String::new();
+    for (shaft, sb) in analysed {
+        file.clone_from(&sb.file);
+        let s = rig.shafts.get(shaft).ok_or_else(|| Error::NotFound {
+            what: format!("shaft of rig {}", rig.name),
+            name: shaft.clone(),
+            hint: String::new(),
+        })?;
+        let teeth = s.gear_teeth.clone();
+        let params = FeatureParams {
+            bandwidth_orders: bw.get(shaft).copied(),
+            ..FeatureParams::default()
+        };
+        let mut gears = Vec::with_capacity(teeth.len());
+        for &z in &teeth {
+            let gear = gear_ref(rig, shaft, z);
+            gears.push((z, block_features(sb, &gear, &teeth, &params)?));
+        }
+        let orders = sb
+            .blocks
+            .iter()
+            .map(|sa| shaft_order_features(sa, &rig.name, shaft))
+            .collect::<std::result::Result<Vec<_>, _>>()
+            .ctx(|| format!("{}: shaft orders on {shaft}", sb.file))?;
+        let others: Vec<f64> = rig
+            .shafts
+            .iter()
+            .filter(|(k, _)| *k != shaft)
+            .map(|(_, s)| s.ratio_to_tach)
+            .collect();
+        shafts.push(ShaftRecords {
+            shaft: shaft.clone(),
+            speed_hz: sb.speed_hz,
+            gears,
+            orders,
+            image_periods: image_periods(s.ratio_to_tach, &others),
+        });
+    }
+    Ok(FileRecords {
+        file,
+        label: label.to_string(),
+        shafts,
+    })
+}
+
+/// Lowest top order per shaft over analysed files (the default bandwidth).
+pub fn top_orders<'a>(
+    analysed: impl IntoIterator<Item = &'a Vec<(String, ShaftBlocks)>>,
+) -> BTreeMap<String, u32> {
+    let mut bw: BTreeMap<String, u32> = BTreeMap::new();
+    for a in analysed {
+        for (shaft, sb) in a {
+            let e = bw.entry(shaft.clone()).or_insert(sb.top_order);
+            *e = (*e).min(sb.top_order);
+        }
+    }
+    bw
+}
+
+/// Fits the model set on analysed healthy files (`analysed[k]` is `inputs[k]`, label per
+/// file) and builds its provenance, which is also stored in the set.
+#[allow(clippy::too_many_arguments)]
+pub fn fit_analysed(
+    rig: &Rig,
+    rig_path: &Path,
+    channel: &str,
+    revs_per_block: usize,
+    inputs: &[Input],
+    analysed: &[Vec<(String, ShaftBlocks)>],
+    bandwidth_orders: Option<u32>,
+    calibration: CalibrationMethod,
+) -> Result<(ModelSet, Provenance)> {
+    let mut bw = top_orders(analysed);
+    if let Some(b) = bandwidth_orders {
+        bw.values_mut().for_each(|v| *v = b);
+    }
+    let files = inputs
+        .iter()
+        .zip(analysed)
+        .map(|(i, a)| file_records(&i.label, a, rig, &bw))
+        .collect::<Result<Vec<_>>>()?;
+    let mut names: Vec<&String> = files.iter().map(|f| &f.file).collect();
+    names.sort();
+    if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+        return Err(Error::Input {
+            key: "healthy files".into(),
+            message: format!(
+                "two training files are named {} (file names identify files in the model)",
+                w[0]
+            ),
+        });
+    }
+    let mut set = fit_set(&files, calibration).ctx(|| "fitting the healthy references".into())?;
+    let mut setups = BTreeMap::new();
+    let mut baselines = BTreeMap::new();
+    for (si, (shaft, sb0)) in analysed
+        .first()
+        .map(Vec::as_slice)
+        .unwrap_or(&[])
+        .iter()
+        .enumerate()
+    {
+        let teeth = rig
+            .shafts
+            .get(shaft)
+            .map(|s| s.gear_teeth.clone())
+            .unwrap_or_default();
+        for (gi, &z) in teeth.iter().enumerate() {
+            let recs: Vec<Features> = files
+                .iter()
+                .filter_map(|f| f.shafts.get(si))
+                .filter_map(|s| s.gears.get(gi))
+                .flat_map(|g| g.1.iter().cloned())
+                .collect();
+            baselines.insert(
+                format!("{shaft}/{}", gear_name(z)),
+                EnsembleBaseline::fit(&recs)?,
+            );
+        }
+        let speeds = analysed
+            .iter()
+            .filter_map(|a| a.get(si))
+            .map(|(_, s)| s.speed_hz);
+        setups.insert(
+            shaft.clone(),
+            ShaftSetup {
+                samples_per_rev: sb0.samples_per_rev,
+                bandwidth_orders: bw.get(shaft).copied().unwrap_or(0),
+                gear_teeth: teeth,
+                training_speed_hz: speeds.fold(None, |r, v| {
+                    Some(r.map_or([v, v], |[lo, hi]: [f64; 2]| [lo.min(v), hi.max(v)]))
+                }),
+            },
+        );
+    }
+    let prov = Provenance {
+        rig: rig.clone(),
+        rig_path: rig_path.display().to_string(),
+        channel: channel.to_string(),
+        revs_per_block,
+        shafts: setups,
+        healthy_files: inputs
+            .iter()
+            .map(|i| i.path.display().to_string())
+            .collect(),
+        conditions: inputs.iter().map(|i| i.label.clone()).collect(),
+        baselines,
+    };
+    set.provenance = serde_json::to_value(&prov).map_err(|e| Error::Parse {
+        origin: "provenance".into(),
+        message: e.to_string(),
+    })?;
+    Ok((set, prov))
+}
+
+/// What to fit (the options of `gearlab fit`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitOptions {
+    /// Vibration channel (`None`: the rig's default).
+    pub channel: Option<String>,
+    /// Shafts to fit (empty: every shaft of the rig).
+    pub shafts: Vec<String>,
+    /// Revolutions per synchronous average.
+    pub revs_per_block: usize,
+    /// Calibration of the σ scale.
+    pub calibration: CalibrationMethod,
+    /// Highest order of the sensitive HI (`None`: the measured content's top).
+    pub bandwidth_orders: Option<u32>,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        Self {
+            channel: None,
+            shafts: Vec::new(),
+            revs_per_block: 4,
+            calibration: CalibrationMethod::LeaveOneOut,
+            bandwidth_orders: None,
+        }
+    }
+}
+
+/// Reads, analyses and fits healthy files, as `gearlab fit` does; `rig_path` is recorded in
+/// the provenance; `progress` is called before each file is analysed.
+pub fn fit_inputs(
+    rig: &Rig,
+    rig_path: &Path,
+    inputs: &[Input],
+    o: &FitOptions,
+    mut progress: impl FnMut(&Input),
+) -> Result<(ModelSet, Provenance)> {
+    if o.revs_per_block == 0 {
+        return Err(Error::Input {
+            key: "revs_per_block".into(),
+            message: "must be at least 1".into(),
+        });
+    }
+    if inputs.is_empty() {
+        return Err(Error::Input {
+            key: "healthy files".into(),
+            message: "none given".into(),
+        });
+    }
+    let shafts = shafts_of(rig, &o.shafts)?;
+    let channel = channel_of(rig, o.channel.as_deref())?;
+    let mut spr = BTreeMap::new();
+    let mut analysed = Vec::with_capacity(inputs.len());
+    for i in inputs {
+        progress(i);
+        analysed.push(analyse_file(
+            &i.path,
+            rig,
+            &shafts,
+            &channel,
+            o.revs_per_block,
+            &mut spr,
+        )?);
+    }
+    fit_analysed(
+        rig,
+        rig_path,
+        &channel,
+        o.revs_per_block,
+        inputs,
+        &analysed,
+        o.bandwidth_orders,
+        o.calibration,
+    )
+}
+
+/// Relative margin around the training speeds of a version-1 model (no conditions) within
+/// which a file's speed raises no warning.
+pub const SPEED_MARGIN: f64 = health_indicator::condition::SPEED_MARGIN;
+
+/// A warning when the file's shaft speed lies outside the training speeds (± [`SPEED_MARGIN`])
+/// of a model without operating conditions.
+pub fn speed_warning(sb: &ShaftBlocks, shaft: &str, training: Option<[f64; 2]>) -> Option<String> {
+    let [lo, hi] = training?;
+    let v = sb.speed_hz;
+    (v < lo * (1.0 - SPEED_MARGIN) || v > hi * (1.0 + SPEED_MARGIN)).then(|| {
+        format!(
+            "{}: shaft {shaft} runs at {v:.3} Hz, outside the training speeds {lo:.3}..{hi:.3} Hz \
+             (± {:.0} %); its σ values compare against a calibration made at another speed",
+            sb.file,
+            SPEED_MARGIN * 100.0
+        )
+    })
+}
+
+/// The label of files given without a manifest: the model's only label, else `default`.
+pub fn plain_label(set: &ModelSet) -> Result<String> {
+    let labels = set.labels();
+    match labels.len() {
+        0 => Ok(DEFAULT_CONDITION.to_string()),
+        1 => Ok(labels[0].clone()),
+        _ => Err(Error::Input {
+            key: "condition".into(),
+            message: format!(
+                "the model holds references for conditions {}: give the files' conditions \
+                 with a manifest",
+                labels.join(", ")
+            ),
+        }),
+    }
+}
+
+/// One analysed and diagnosed file.
+#[derive(Debug, Clone)]
+pub struct Scored {
+    /// The input.
+    pub input: Input,
+    /// Its analysis (per shaft).
+    pub analysed: Vec<(String, ShaftBlocks)>,
+    /// Its records.
+    pub records: FileRecords,
+    /// Its diagnosis (with the speed warnings).
+    pub diagnosis: FileDiagnosis,
+}
+
+impl Scored {
+    /// The file's warnings: how it was read (once per file) and its speed warnings.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w: Vec<String> = Vec::new();
+        for (_, sb) in &self.analysed {
+            for n in &sb.notes {
+                let line = format!("{}: {n}", self.input.path.display());
+                if !w.contains(&line) {
+                    w.push(line);
+                }
+            }
+        }
+        w.extend(self.diagnosis.warnings.iter().cloned());
+        w
+    }
+}
+
+/// Analyses (unless `analysed` is given) and diagnoses one file with a fitted set.
+pub fn score_file(
+    set: &ModelSet,
+    prov: &Provenance,
+    rig: &Rig,
+    input: &Input,
+    analysed: Option<&[(String, ShaftBlocks)]>,
+) -> Result<Scored> {
+    let shafts: Vec<String> = prov.shafts.keys().cloned().collect();
+    let analysed = match analysed {
+        Some(a) => a.to_vec(),
+        None => {
+            let mut spr = prov
+                .shafts
+                .iter()
+                .map(|(k, s)| (k.clone(), s.samples_per_rev))
+                .collect();
+            analyse_file(
+                &input.path,
+                rig,
+                &shafts,
+                &prov.channel,
+                prov.revs_per_block,
+                &mut spr,
+            )?
+        }
+    };
+    let bw = prov
+        .shafts
+        .iter()
+        .map(|(k, s)| (k.clone(), s.bandwidth_orders))
+        .collect();
+    let records = file_records(&input.label, &analysed, rig, &bw)?;
+    let mut diagnosis =
+        diagnose(set, &records).ctx(|| format!("scoring {}", input.path.display()))?;
+    if set.labels().is_empty() {
+        for (shaft, sb) in &analysed {
+            let setup = prov.shafts.get(shaft).and_then(|s| s.training_speed_hz);
+            if let Some(w) = speed_warning(sb, shaft, setup) {
+                diagnosis.warnings.push(w);
+            }
+        }
+    }
+    Ok(Scored {
+        input: input.clone(),
+        analysed,
+        records,
+        diagnosis,
+    })
+}
+
+/// The features shown per block (every feature with `all`, else all but the segments'
+/// spectral energies), with NA4 and NB4 against `baseline` when there is one.
+pub fn shown_features(
+    f: &Features,
+    baseline: Option<&EnsembleBaseline>,
+    all: bool,
+) -> BTreeMap<String, f64> {
+    let mut feats: BTreeMap<String, f64> = f
+        .names
+        .iter()
+        .zip(&f.values)
+        .filter(|(n, _)| all || !n.starts_with("seg") || n.ends_with(".rms"))
+        .map(|(n, v)| (n.clone(), *v))
+        .collect();
+    if let Some(base) = baseline {
+        if let Ok(v) = base.na4(f) {
+            feats.insert("res.na4".into(), v);
+        }
+        if let Ok(v) = base.nb4(f) {
+            feats.insert("nb.nb4".into(), v);
+        }
+    }
+    feats
+}
+
+/// One scored block of one gear (a row of `gearlab score`'s `results`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ScoreRow {
+    /// The file, as given.
+    pub file: String,
+    /// Block index.
+    pub block: usize,
+    /// Shaft name.
+    pub shaft: String,
+    /// Gear name (`z<teeth>`).
+    pub gear: String,
+    /// Teeth of the gear.
+    pub teeth: u32,
+    /// Traditional HI, σ of the block calibration.
+    pub traditional_hi_sigma: Option<f64>,
+    /// Sensitive HI, σ of the block calibration.
+    pub sensitive_hi_sigma: Option<f64>,
+    /// Own-orders HI, σ of the block calibration (absent in version-1 models).
+    pub own_hi_sigma: Option<f64>,
+    /// Block calibration of those σ.
+    pub calibration: Option<String>,
+    /// The features shown ([`shown_features`]).
+    pub features: BTreeMap<String, f64>,
+    /// Mean shaft speed of the file, rev/s.
+    pub speed_hz: f64,
+}
+
+/// The rows of one scored file, in order shaft, gear, block.
+pub fn score_rows(s: &Scored, prov: &Provenance, all_features: bool) -> Vec<ScoreRow> {
+    let d = &s.diagnosis;
+    let file = s.input.path.display().to_string();
+    let mut rows = Vec::new();
+    for sr in &s.records.shafts {
+        for (z, recs) in &sr.gears {
+            let find = |hi: &str| {
+                d.indicators.iter().find(|i| {
+                    i.indicator.shaft == sr.shaft
+                        && i.indicator.teeth == Some(*z)
+                        && i.indicator.hi == hi
+                })
+            };
+            let (trad, sens, own) = (find("traditional"), find("sensitive"), find("own"));
+            let gear = recs
+                .first()
+                .map(|r| r.gear.gear.clone())
+                .unwrap_or_default();
+            let baseline = prov.baselines.get(&format!("{}/{gear}", sr.shaft));
+            for (b, f) in recs.iter().enumerate() {
+                let at = |i: Option<&health_indicator::FileIndicator>| {
+                    i.and_then(|i| i.block_sigmas.get(b).copied())
+                };
+                rows.push(ScoreRow {
+                    file: file.clone(),
+                    block: b,
+                    shaft: sr.shaft.clone(),
+                    gear: gear.clone(),
+                    teeth: *z,
+                    traditional_hi_sigma: at(trad),
+                    sensitive_hi_sigma: at(sens),
+                    own_hi_sigma: at(own),
+                    calibration: trad.or(sens).map(|i| i.block_calibration.clone()),
+                    features: shown_features(f, baseline, all_features),
+                    speed_hz: sr.speed_hz,
+                });
+            }
+        }
+    }
+    rows
+}
+
+/// Scores files by path with a model set, as `gearlab score FILE…` does (`rig`: read the files
+/// with this rig instead of the model's): every file with the model's only label.
+pub fn score_paths(
+    set: &ModelSet,
+    prov: &Provenance,
+    files: &[PathBuf],
+    rig: Option<&Rig>,
+) -> Result<Vec<Scored>> {
+    let rig = rig.unwrap_or(&prov.rig);
+    let label = plain_label(set)?;
+    let mut inputs = plain_inputs(files);
+    inputs.iter_mut().for_each(|i| i.label.clone_from(&label));
+    inputs
+        .iter()
+        .map(|i| score_file(set, prov, rig, i, None))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn calibration_names_are_the_cli_ones() {
+        // Reference: the names of `gearlab fit --calibration`.
+        assert_eq!(
+            calibration("leave-one-file-out").unwrap(),
+            CalibrationMethod::LeaveOneGroupOut
+        );
+        assert_eq!(
+            calibration("in-sample").unwrap(),
+            CalibrationMethod::InSample
+        );
+        assert!(calibration("loo").is_err());
+        assert_eq!(gear_name(24), "z24");
+    }
+}
