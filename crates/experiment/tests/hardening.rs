@@ -360,3 +360,23 @@ fn error_paths_leave_no_temporary_file() {
     assert_eq!(write::clean_stale_temps(out.root()).unwrap(), 1);
     let _ = std::fs::remove_dir_all(&sb);
 }
+
+/// Found by `loaders_mutation.rs` (a mutated `records_per_state = 9223372036854775807`):
+/// the plan summed the records per state without a bound ("attempt to add with overflow" in a
+/// debug build, a wrapped, wrong case count in release). Reference: usize::MAX records of each
+/// state cannot be counted; the count saturates, `check_size` refuses the plan, and asking for
+/// a case past what can be indexed gives `None`, never a panic.
+#[test]
+fn a_plan_too_large_to_count_saturates_and_is_refused() {
+    let mut cfg = prop_campaign();
+    cfg.campaign.records_per_state = usize::MAX;
+    cfg.campaign.healthy_records = usize::MAX;
+    cfg.campaign.speeds_rps = vec![45.0, 30.0];
+    if let Ok(r) = cfg.resolve_with("huge.toml", None) {
+        let plan = Plan::new(&r);
+        assert_eq!(plan.len(), usize::MAX);
+        assert!(plan.check_size(1_000_000).is_err());
+        let _ = plan.case(usize::MAX - 1);
+        let _ = plan.case(0);
+    }
+}

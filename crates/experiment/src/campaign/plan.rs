@@ -93,7 +93,8 @@ impl<'a> Plan<'a> {
                 .map(|v| fnv1a(v.model_toml.as_bytes()))
                 .collect(),
             shaping,
-            per_speed: per_state.iter().sum(),
+            // saturating: a plan too large to count is refused by `check_size`
+            per_speed: per_state.iter().fold(0usize, |a, &b| a.saturating_add(b)),
             per_state,
         }
     }
@@ -138,19 +139,19 @@ impl<'a> Plan<'a> {
         }
         let c = &self.r.config.campaign;
         let n_speeds = c.speeds_rps.len();
-        let within_variant = self.per_speed * n_speeds;
+        let within_variant = self.per_speed.saturating_mul(n_speeds);
         let v = index / within_variant;
         let rem = index % within_variant;
         let speed_i = rem / self.per_speed;
         let mut k = rem % self.per_speed;
         let mut state_i = 0;
-        while k >= self.per_state[state_i] {
+        while k >= *self.per_state.get(state_i)? {
             k -= self.per_state[state_i];
             state_i += 1;
         }
         let variant = self.r.variants.get(v)?;
-        let speed = c.speeds_rps[speed_i];
-        let state = &self.r.states[state_i];
+        let speed = *c.speeds_rps.get(speed_i)?;
+        let state = self.r.states.get(state_i)?;
         let record = k;
         let id = format!(
             "{};{};{};{}",
