@@ -12,7 +12,7 @@
 //!   `gearlab simulate`; `--check` regenerates into a temporary folder and compares.
 //! - `fuzz [--seconds N]`: runs every cargo-fuzz target in `fuzz/` for N seconds (default 60).
 //!   Not part of `ci`.
-//! - `phm09 --data DIR [--out DIR]`: the PHM09 study of `docs/phm09-study.md` (file-level
+//! - `phm09 --data DIR [--out DIR] [--gearlab EXE]`: the PHM09 study of `docs/phm09-study.md` (file-level
 //!   splits run 1 / run 2, both channels, one model mixing speeds and loads) on the PHM09
 //!   helical zips in DIR; writes `study.md` and each evaluation under `target/phm09`. Not
 //!   part of `ci`.
@@ -39,7 +39,7 @@ tasks:
   regress [--bless]    compare fixture metrics with fixtures/golden (--bless rewrites them)
   fixtures [--check]   regenerate fixtures/sim from fixed seeds (--check: compare only)
   fuzz [--seconds N]   run each cargo-fuzz target for N s (default 60); not part of ci
-  phm09 --data DIR     the PHM09 study (docs/phm09-study.md) on the helical zips in DIR
+  phm09 --data DIR [--gearlab EXE]  the PHM09 study (docs/phm09-study.md) on the helical zips in DIR
   tidy                 no unwrap/expect/panic! in library crates' non-test code
   python               the Python package step of ci alone (venv, maturin develop, pytest)
   docs                 run every command block of README.md and docs/tutorial.md (part of ci)";

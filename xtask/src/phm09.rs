@@ -1,4 +1,6 @@
-//! `cargo xtask phm09 --data DIR [--out DIR]`: the PHM09 study (docs/phm09-study.md).
+//! `cargo xtask phm09 --data DIR [--out DIR] [--gearlab EXE]`: the PHM09 study
+//! (docs/phm09-study.md). `--gearlab` runs a given `gearlab` executable (e.g. a release build)
+//! instead of building the test build's.
 //!
 //! File-level splits: train on the healthy build's run 1 (its four files: 30 and 50 Hz, High
 //! and Low load), test its run 2 and both runs of every other build; then the reverse. One
@@ -34,15 +36,23 @@ pub struct Options {
     pub data: PathBuf,
     /// Output folder.
     pub out: PathBuf,
+    /// A `gearlab` executable to run instead of building one.
+    pub gearlab: Option<PathBuf>,
 }
 
 /// Parses `--data DIR` (or `PHM09_DATA`) and `--out DIR`.
 pub fn parse(rest: &[String]) -> Result<Options, String> {
     let mut data = std::env::var_os("PHM09_DATA").map(PathBuf::from);
     let mut out = root().join("target/phm09");
+    let mut gearlab = None;
     let mut it = rest.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
+            "--gearlab" => {
+                gearlab = Some(PathBuf::from(
+                    it.next().ok_or("--gearlab needs an executable")?,
+                ));
+            }
             "--data" => data = Some(PathBuf::from(it.next().ok_or("--data needs a folder")?)),
             "--out" => out = PathBuf::from(it.next().ok_or("--out needs a folder")?),
             other => return Err(format!("unknown argument {other:?}")),
@@ -52,7 +62,7 @@ pub fn parse(rest: &[String]) -> Result<Options, String> {
         "give --data DIR (the folder of the PHM09 helical zips, helical{1..6}_{30,50}hz_*) or \
          set PHM09_DATA",
     )?;
-    Ok(Options { data, out })
+    Ok(Options { data, out, gearlab })
 }
 
 fn file_name(c: u32, s: u32, l: &str, r: u32) -> String {
@@ -183,7 +193,11 @@ pub fn run(opts: &Options) -> Result<(), String> {
     }
     std::fs::create_dir_all(&opts.out)
         .map_err(|e| format!("cannot create {}: {e}", opts.out.display()))?;
-    let exe = gearlab::build()?;
+    let exe = match &opts.gearlab {
+        Some(p) if p.is_file() => p.clone(),
+        Some(p) => return Err(format!("--gearlab {}: no such file", p.display())),
+        None => gearlab::build()?,
+    };
     let rig = root().join("configs/phm09-helical.toml");
     // (train run, channel) -> evaluation summary.
     let mut evs: BTreeMap<(u32, &str), Value> = BTreeMap::new();
@@ -319,12 +333,32 @@ fn table(evs: &BTreeMap<(u32, &str), Value>) -> String {
     ));
     for ((train, ch), ev) in evs {
         md.push_str(&format!(
-            "| gear-evidence AUC 2, 3, 5 vs 4, 6 (train run {train}, {ch}) | ≥ 0.9 | {} |\n",
+            "| gear-evidence AUC (evidence ratio) 2, 3, 5 vs 4, 6 (train run {train}, {ch}) | ≥ 0.9 | {} |\n",
             ev["gear_evidence_auc"]
                 .as_f64()
                 .map_or("-".into(), |a| format!("{a:.3}"))
         ));
     }
+    let thresholds: Vec<String> = evs
+        .iter()
+        .map(|((train, ch), ev)| {
+            let t: Vec<String> = ev["alarm_thresholds"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .map(|t| t.as_f64().map_or("∞".into(), |t| format!("{t:.2}")))
+                .collect();
+            format!("train run {train}, {ch}: {}", t.join(", "))
+        })
+        .collect();
+    md.push_str(&format!(
+        "\nAlarm thresholds (file σ; Student-t bound, false-alarm rate {} per file): {}.\n",
+        evs.values()
+            .next()
+            .and_then(|e| e["false_alarm_rate"].as_f64())
+            .map_or("-".into(), |a| a.to_string()),
+        thresholds.join("; ")
+    ));
     md
 }
 

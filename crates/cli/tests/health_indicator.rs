@@ -295,26 +295,40 @@ fn manifest_fit_and_score_keep_conditions_apart_and_alarm_on_the_chipped_clips()
         "{}",
         v["warnings"]
     );
-    // The regression guard of the PHM09 study on the clips: the chipped clips alarm, the
-    // training clip does not. (Twelve idler revolutions, six blocks of two: too short for the
-    // own-orders evidence that names the 24T gear on the full files, see docs/phm09-study.md;
-    // the kind on these clips is not pinned.)
+    // The regression guard of the PHM09 study on the clips. Two training recordings: the alarm
+    // threshold is the Student-t bound with one degree of freedom (closed form, the Cauchy
+    // quantile tan(π(p − ½)), checked in health-indicator), √1.5·t₁(1 − 0.05/13) = 101.4σ
+    // for the 13 alarm indicators of this rig. The chipped clips' largest indicator stands
+    // well clear of the healthy clip's (14σ and 28σ when this was written, against below 1σ),
+    // yet two recordings cannot promise a 5 % false-alarm rate below 101σ: no alarm. (Twelve
+    // idler revolutions, six blocks of two: too short for the own-orders evidence that names
+    // the 24T gear on the full files, see docs/phm09-study.md; the kind is not pinned.)
+    let threshold = health_indicator::alarm_threshold(2, 13);
+    assert!(
+        (threshold - 1.5f64.sqrt() * (std::f64::consts::PI * (0.5 - 0.05 / 13.0)).tan()).abs()
+            < 1e-6 * threshold
+    );
     let by = |name: &str| {
         loc.iter()
             .find(|l| l["file"].as_str().unwrap().contains(name))
             .unwrap()
     };
-    for chipped in ["helical2_30hz", "helical2_50hz"] {
-        let l = by(chipped);
-        assert_eq!(l["alarm"], true, "{l}");
-        assert_ne!(l["kind"], "healthy", "{l}");
-        assert!(l["sigma"].as_f64().unwrap() > health_alarm(&v), "{l}");
-    }
     let h = by("helical1_30hz");
     assert_eq!(
         (h["alarm"].as_bool(), h["kind"].as_str()),
         (Some(false), Some("healthy"))
     );
+    let healthy_sigma = h["sigma"].as_f64().unwrap();
+    assert!(healthy_sigma < 3.0, "{h}");
+    for chipped in ["helical2_30hz", "helical2_50hz"] {
+        let l = by(chipped);
+        let s = l["sigma"].as_f64().unwrap();
+        assert!(s > 10.0 && s > healthy_sigma + 10.0, "{l}");
+        assert_eq!(l["alarm"].as_bool(), Some(s > threshold), "{l}");
+        if s <= threshold {
+            assert_eq!(l["kind"], "healthy", "{l}");
+        }
+    }
     // Every σ states the training files behind it.
     for i in v["indicators"].as_array().unwrap() {
         for hi in ["traditional", "sensitive", "own", "images", "shaft_orders"] {
@@ -381,8 +395,4 @@ fn manifest_errors_name_row_and_column() {
     assert!(!ok);
     let e = v["error"].as_str().unwrap();
     assert!(e.contains("row 1") && e.contains("`file`"), "{e}");
-}
-
-fn health_alarm(v: &serde_json::Value) -> f64 {
-    v["alarm_sigma"].as_f64().unwrap()
 }

@@ -12,11 +12,12 @@ use crate::features::Features;
 use crate::hi::{
     CalibrationMethod, HealthIndicator, OwnOrdersHi, SensitiveHi, ShaftOrdersHi, TraditionalHi,
 };
-use crate::localise::{Indicator, Localisation, localise};
+use crate::localise::{ALARM_SIGMA, Indicator, Localisation, alarm_threshold, localise_at};
 use crate::models::ModelSet;
 
 /// The records of one file on one shaft.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ShaftRecords {
     /// Shaft name.
     pub shaft: String,
@@ -31,7 +32,8 @@ pub struct ShaftRecords {
 }
 
 /// The records of one file.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct FileRecords {
     /// File name (unique within a fit).
     pub file: String,
@@ -252,6 +254,22 @@ pub struct FileDiagnosis {
     pub warnings: Vec<String>,
 }
 
+/// The alarm threshold of a file ([`alarm_threshold`]): over its alarm indicators (every HI
+/// but `images`), `F` = the fewest training recordings behind one of their file calibrations
+/// and `K` = their number; [`ALARM_SIGMA`] when one of them has no file calibration (a
+/// version-1 model).
+pub fn file_threshold(indicators: &[FileIndicator]) -> f64 {
+    let alarm: Vec<&FileIndicator> = indicators
+        .iter()
+        .filter(|i| i.indicator.hi != "images")
+        .collect();
+    if alarm.is_empty() || alarm.iter().any(|i| i.calibration == "block") {
+        return ALARM_SIGMA;
+    }
+    let f = alarm.iter().map(|i| i.n_training_files).min().unwrap_or(0);
+    alarm_threshold(f, alarm.len())
+}
+
 /// Scores one file against its label's nearest-speed references and localises it. HIs that
 /// the set lacks for a gear (a version-1 set has no own-orders or shaft-order models) are
 /// skipped.
@@ -343,7 +361,7 @@ pub fn diagnose(set: &ModelSet, f: &FileRecords) -> Result<FileDiagnosis> {
         return Err(Error::NoModel(format!("{}: nothing to score", f.file)));
     }
     let ind: Vec<Indicator> = indicators.iter().map(|i| i.indicator.clone()).collect();
-    let localisation = localise(&f.file, &ind, &shafts);
+    let localisation = localise_at(&f.file, &ind, &shafts, file_threshold(&indicators));
     Ok(FileDiagnosis {
         indicators,
         localisation,

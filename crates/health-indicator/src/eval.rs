@@ -384,12 +384,11 @@ pub struct FileOutcome {
 }
 
 impl FileOutcome {
-    /// Gear evidence minus other evidence (the quantity the localisation rule compares with
-    /// 0); `-∞` without a candidate gear.
+    /// The evidence ratio of the candidate gear against the other evidence
+    /// ([`crate::localise::evidence_ratio`], positive where the rule names the gear above
+    /// threshold); `-∞` without a candidate gear.
     pub fn gear_margin(&self) -> f64 {
-        self.localisation
-            .gear_sigma
-            .map_or(f64::NEG_INFINITY, |g| g - self.localisation.other_sigma)
+        crate::localise::evidence_ratio(self.localisation.gear_sigma, self.localisation.other_sigma)
     }
 }
 

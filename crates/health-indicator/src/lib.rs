@@ -52,12 +52,15 @@ pub mod features;
 pub mod hi;
 pub mod localise;
 pub mod models;
+pub mod stats;
 
 pub use calibrate::{FileCalibration, ReferenceData, fit_references};
 pub use condition::{
     Condition, Expect, ManifestNeeds, ManifestRow, Role, parse_manifest, speed_groups,
 };
-pub use diagnose::{FileDiagnosis, FileIndicator, FileRecords, ShaftRecords, diagnose, fit_set};
+pub use diagnose::{
+    FileDiagnosis, FileIndicator, FileRecords, ShaftRecords, diagnose, file_threshold, fit_set,
+};
 pub use error::{Error, ParamProblem, Result};
 pub use eval::{EvalConfig, Evaluation, Split, StateSummary, auc, evaluate};
 pub use features::{EnsembleBaseline, FeatureParams, Features, GearRef, Segment, segment_signal};
@@ -66,7 +69,10 @@ pub use hi::{
     MODEL_FORMAT_OLDEST, MODEL_FORMAT_VERSION, Model, OwnOrdersHi, SensitiveHi, ShaftOrdersHi,
     TraditionalHi, image_periods, indicator_for, own_harmonic,
 };
-pub use localise::{ALARM_SIGMA, Indicator, Kind, Localisation, localise};
+pub use localise::{
+    ALARM_SIGMA, FALSE_ALARM_RATE, Indicator, Kind, Localisation, alarm_threshold, evidence_ratio,
+    localise, localise_at,
+};
 pub use models::{GearScore, ModelSet};
 
 /// Version of this crate (recorded in run logs and fitted models).

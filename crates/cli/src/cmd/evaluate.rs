@@ -532,26 +532,33 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
         .map(|o| o.file.clone())
         .collect();
     let mut csv = String::from(
-        "file,state,condition,reference_speed_hz,file_sigma,alarm,kind,shaft,teeth,largest_sigma,gear_sigma,other_sigma,expect,expect_ok\n",
+        "file,state,condition,reference_speed_hz,file_sigma,alarm,threshold,kind,shaft,teeth,largest_sigma,gear_sigma,other_sigma,evidence_ratio,expect,expect_ok\n",
     );
     let mut files_json = Vec::new();
+    let mut thresholds: Vec<f64> = Vec::new();
     for o in &outcomes {
+        let t = o.localisation.threshold;
+        if !thresholds.iter().any(|x| (x - t).abs() <= 1e-12 * t.abs()) {
+            thresholds.push(t);
+        }
         let l = &o.localisation;
         let ok = o.expect.as_ref().map(|e| e.matches(l));
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             o.file,
             o.state,
             o.condition,
             o.reference_speed_hz,
             o.file_sigma,
             l.alarm,
+            l.threshold,
             l.kind.name(),
             l.shaft.clone().unwrap_or_default(),
             l.teeth.map(|z| z.to_string()).unwrap_or_default(),
             l.sigma,
             l.gear_sigma.map(|g| g.to_string()).unwrap_or_default(),
             l.other_sigma,
+            o.gear_margin(),
             o.expect.as_ref().map(Expect::text).unwrap_or_default(),
             ok.map(|b| b.to_string()).unwrap_or_default()
         ));
@@ -560,6 +567,8 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
         j["state"] = json!(o.state);
         j["reference_speed_hz"] = json!(o.reference_speed_hz);
         j["file_sigma"] = json!(o.file_sigma);
+        j["threshold"] = json!(l.threshold);
+        j["evidence_ratio"] = json!(o.gear_margin());
         j["expect"] = json!(o.expect.as_ref().map(Expect::text));
         j["expect_ok"] = json!(ok);
         files_json.push(j);
@@ -572,7 +581,8 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
     let summary = json!({
         "rig": rig.name, "shaft": shaft, "teeth": gear, "hi": args.hi, "channel": channel,
         "manifest": manifest.display().to_string(), "revs_per_block": args.revs_per_block,
-        "alarm_sigma": health_indicator::ALARM_SIGMA,
+        "false_alarm_rate": health_indicator::FALSE_ALARM_RATE,
+        "alarm_thresholds": thresholds,
         "training_files": train_inputs.iter().map(|i| i.path.display().to_string()).collect::<Vec<_>>(),
         "held_out_healthy_files": held_out,
         "states": ev.states, "cells": ev.cells, "gear_evidence_auc": ev.gear_evidence_auc,
@@ -615,9 +625,18 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
     }
     if let Some(a) = ev.gear_evidence_auc {
         text.push_str(&format!(
-            "gear evidence AUC (expect gear vs expect other): {a:.3}\n"
+            "gear evidence AUC (evidence ratio, expect gear vs expect other): {a:.3}\n"
         ));
     }
+    text.push_str(&format!(
+        "alarm threshold {} σ (Student-t bound over the training recordings, false-alarm rate {} per file)\n",
+        thresholds
+            .iter()
+            .map(|t| format!("{t:.2}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        health_indicator::FALSE_ALARM_RATE
+    ));
     for w in score_json["warnings"].as_array().into_iter().flatten() {
         say(format!(
             "evaluate: warning: {}",
