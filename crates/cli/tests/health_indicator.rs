@@ -230,7 +230,7 @@ fn write(dir: &Path, name: &str, body: &str) -> PathBuf {
 /// README states (helical1 healthy, helical2 a chipped 24T idler gear) and the speeds the
 /// tachometer gives (29.9 and 49.9 Hz input, two groups 65 % apart).
 #[test]
-fn manifest_fit_and_score_keep_conditions_apart_and_alarm_on_the_chipped_clips() {
+fn manifest_fit_and_score_keep_conditions_apart_and_bound_alarms_by_the_training_recordings() {
     let dir = tmp("manifest");
     let clips = root().join("fixtures/phm09");
     let train = write(

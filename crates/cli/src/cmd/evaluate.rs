@@ -536,7 +536,7 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
     );
     let mut files_json = Vec::new();
     let mut thresholds: Vec<f64> = Vec::new();
-    for o in &outcomes {
+    for (o, sc) in outcomes.iter().zip(&scored) {
         let t = o.localisation.threshold;
         if !thresholds.iter().any(|x| (x - t).abs() <= 1e-12 * t.abs()) {
             thresholds.push(t);
@@ -569,6 +569,16 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
         j["file_sigma"] = json!(o.file_sigma);
         j["threshold"] = json!(l.threshold);
         j["evidence_ratio"] = json!(o.gear_margin());
+        j["indicators"] = json!(
+            sc.diagnosis
+                .indicators
+                .iter()
+                .map(
+                    |i| json!({"shaft": i.indicator.shaft, "teeth": i.indicator.teeth,
+                    "hi": i.indicator.hi, "sigma": i.indicator.sigma})
+                )
+                .collect::<Vec<_>>()
+        );
         j["expect"] = json!(o.expect.as_ref().map(Expect::text));
         j["expect_ok"] = json!(ok);
         files_json.push(j);
