@@ -325,6 +325,8 @@ fn manifest_fit_and_score_keep_conditions_apart_and_bound_alarms_by_the_training
         let s = l["sigma"].as_f64().unwrap();
         assert!(s > 10.0 && s > healthy_sigma + 10.0, "{l}");
         assert_eq!(l["alarm"].as_bool(), Some(s > threshold), "{l}");
+        let reported = l["threshold"].as_f64().unwrap();
+        assert!((reported - threshold).abs() < 1e-9 * threshold, "{l}");
         if s <= threshold {
             assert_eq!(l["kind"], "healthy", "{l}");
         }

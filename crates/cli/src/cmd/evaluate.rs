@@ -567,8 +567,6 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
         j["state"] = json!(o.state);
         j["reference_speed_hz"] = json!(o.reference_speed_hz);
         j["file_sigma"] = json!(o.file_sigma);
-        j["threshold"] = json!(l.threshold);
-        j["evidence_ratio"] = json!(o.gear_margin());
         j["indicators"] = json!(
             sc.diagnosis
                 .indicators

@@ -42,8 +42,9 @@ pub struct Args {
 pub fn localisation_json(l: &Localisation, condition: &str) -> serde_json::Value {
     json!({
         "file": l.file, "alarm": l.alarm, "kind": l.kind.name(), "shaft": l.shaft,
-        "teeth": l.teeth, "sigma": l.sigma, "gear_sigma": l.gear_sigma,
-        "other_sigma": l.other_sigma,
+        "teeth": l.teeth, "sigma": l.sigma, "threshold": l.threshold,
+        "gear_sigma": l.gear_sigma, "other_sigma": l.other_sigma,
+        "evidence_ratio": health_indicator::evidence_ratio(l.gear_sigma, l.other_sigma),
         "candidate_shaft": l.candidate.as_ref().map(|c| c.0.clone()),
         "candidate_teeth": l.candidate.as_ref().map(|c| c.1),
         "condition": condition,
@@ -145,7 +146,7 @@ pub fn report(
     (
         json!({
             "results": rows, "indicators": indicators, "localisation": localisation,
-            "warnings": warnings, "alarm_sigma": health_indicator::ALARM_SIGMA,
+            "warnings": warnings, "false_alarm_rate": health_indicator::FALSE_ALARM_RATE,
         }),
         text,
     )
