@@ -9,10 +9,12 @@ use gear_dynamics::{Record, Shaft as DynShaft};
 use order_tracking::io::{Channel, Measurement};
 use order_tracking::rig::{Rig, Shaft, TachConfig};
 
-/// Channel names of a simulated record, in column order.
+/// Channel names of a simulated record, in column order (the transmission path's sensor, when
+/// the record has one, follows as a fifth column under its own name).
 pub const CHANNELS: [&str; 4] = ["vertical", "horizontal", "axial", "tach"];
 
-/// The rig of a simulated record: channels `vertical`, `horizontal`, `axial`, `tach`; shafts
+/// The rig of a simulated record: channels `vertical`, `horizontal`, `axial`, `tach` (and the
+/// sensor's name after them when the record carries `Record::sensor`); shafts
 /// `input` (pinion) and `output` (gear) with their speed ratios to the tachometer shaft.
 pub fn rig_of(rec: &Record) -> Rig {
     let (zp, zg) = rec.meta.teeth;
@@ -23,8 +25,10 @@ pub fn rig_of(rec: &Record) -> Rig {
     };
     let channels: BTreeMap<String, usize> = CHANNELS
         .iter()
+        .map(|n| (*n).to_string())
+        .chain(rec.sensor.as_ref().map(|s| s.name.clone()))
         .enumerate()
-        .map(|(i, n)| ((*n).to_string(), i))
+        .map(|(i, n)| (n, i))
         .collect();
     let mut shafts = BTreeMap::new();
     shafts.insert(
@@ -75,6 +79,10 @@ pub fn measurement_of(rec: &Record, source: PathBuf, exact_pulses: bool) -> Meas
                 name: (*n).to_string(),
                 data: d.clone(),
             })
+            .chain(rec.sensor.as_ref().map(|s| Channel {
+                name: s.name.clone(),
+                data: s.acceleration_g.clone(),
+            }))
             .collect(),
         pulse_times_s: exact_pulses.then(|| rec.pulse_times_s.clone()),
         notes: Vec::new(),

@@ -246,7 +246,9 @@ impl LoadedModel {
         base_dir: Option<&Path>,
         catalogue: Option<&Path>,
     ) -> Result<Self> {
-        let config: ModelConfig = parse(origin, text)?;
+        let mut config: ModelConfig = parse(origin, text)?;
+        attach_frf(&mut config, base_dir)
+            .map_err(|e| e.context(format!("{origin}: [simulation.transmission]")))?;
         let catalogue_source = match (catalogue, &config.catalogue) {
             (Some(p), _) => CatalogueSource::file(p)?,
             (None, Some(rel)) => {
@@ -266,9 +268,11 @@ impl LoadedModel {
     pub fn with_catalogue(
         origin: &str,
         text: &str,
-        config: ModelConfig,
+        mut config: ModelConfig,
         catalogue_source: CatalogueSource,
     ) -> Result<Self> {
+        attach_frf(&mut config, None)
+            .map_err(|e| e.context(format!("{origin}: [simulation.transmission]")))?;
         let problems = config.problems(Some(text));
         if !problems.is_empty() {
             return Err(Error::Config {
@@ -292,6 +296,52 @@ impl LoadedModel {
     pub fn pair(&self) -> Result<GearPair> {
         Ok(self.config.gear.check()?)
     }
+}
+
+/// Reads the measured FRF file of an enabled transmission path
+/// (`simulation.transmission.frf_file`, relative to `base_dir`) and attaches it to the config
+/// (the file keeps its name as written). Nothing to do when the path is off, has no file, or
+/// the FRF is attached already. The error names the file and the line.
+pub fn attach_frf(config: &mut ModelConfig, base_dir: Option<&Path>) -> Result<()> {
+    let t = &mut config.simulation.transmission;
+    let Some(rel) = &t.frf_file else {
+        return Ok(());
+    };
+    if !t.enabled || t.frf.is_some() || rel.as_os_str().is_empty() {
+        return Ok(());
+    }
+    let full = match base_dir {
+        Some(d) if rel.is_relative() => d.join(rel),
+        _ => rel.clone(),
+    };
+    let text = read_text(&full)?;
+    let frf = gear_dynamics::sensor::MeasuredFrf::parse(&full.display().to_string(), &text)?;
+    t.frf = Some(std::sync::Arc::new(frf));
+    Ok(())
+}
+
+/// A stable hash (hex) of the attached measured FRF's values, for config hashes (the config
+/// names the file, not its content); `None` without one.
+pub fn frf_hash(config: &ModelConfig) -> Option<String> {
+    let t = &config.simulation.transmission;
+    let frf = t.frf.as_ref().filter(|_| t.enabled)?;
+    let mut bytes = Vec::new();
+    for (k, f) in frf.frequency_hz.iter().enumerate() {
+        bytes.extend_from_slice(&f.to_bits().to_le_bytes());
+        for h in &frf.h {
+            let v = h
+                .as_ref()
+                .and_then(|h| h.get(k))
+                .copied()
+                .unwrap_or((0.0, 0.0));
+            bytes.extend_from_slice(&v.0.to_bits().to_le_bytes());
+            bytes.extend_from_slice(&v.1.to_bits().to_le_bytes());
+        }
+    }
+    for h in &frf.h {
+        bytes.push(u8::from(h.is_some()));
+    }
+    Some(crate::hash::hash_hex_bytes(&bytes))
 }
 
 /// Loads the `[gear]` section of `path` (or the embedded default) and checks it, without

@@ -15,6 +15,11 @@ pub fn hash_hex(s: &str) -> String {
     format!("{:016x}", fnv1a(s.as_bytes()))
 }
 
+/// FNV-1a 64 of bytes, as 16 hex digits.
+pub fn hash_hex_bytes(b: &[u8]) -> String {
+    format!("{:016x}", fnv1a(b))
+}
+
 /// SplitMix64 step (Steele, Lea & Flood 2014): derives independent seeds from a master seed.
 pub fn mix(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);

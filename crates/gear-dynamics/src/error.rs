@@ -47,6 +47,16 @@ pub enum DynError {
         /// Simulation time, s.
         time_s: f64,
     },
+    /// A measured FRF file of the transmission path is malformed or does not fit the record.
+    #[error("{origin}{}: {message}", line.map(|l| format!(", line {l}")).unwrap_or_default())]
+    Frf {
+        /// The file (as named in the config).
+        origin: String,
+        /// 1-based line of the problem, if it is on one line.
+        line: Option<usize>,
+        /// What is wrong.
+        message: String,
+    },
     /// The mesh model reported a non-finite or negative slice contact.
     #[error("mesh model {mesh}: invalid slice contact at s = {s} cycles: {message}")]
     Mesh {

@@ -156,6 +156,7 @@ pub fn simulate(
 ) -> Result<Record> {
     sim.validate()?;
     crate::solve::check_mesh(mesh)?;
+    check_frf(&sim.transmission, sim, 1.0 / model.geometry.ratio())?;
     let motor = MotorProfile::fluctuating(
         sim.speed_rps,
         sim.speed_fluctuation_percent,
@@ -200,10 +201,10 @@ pub fn simulate(
 
     // The casing sensor sees the clean wheel-centre accelerations through the path; the
     // measurement noise of `snr_db` is then added to it as to every channel.
-    let mut sensor = sim.transmission.enabled.then(|| {
+    let mut sensor = if sim.transmission.enabled {
         let th_in: Vec<f64> = (0..n).map(|i| motor.angle(grid.t(i))).collect();
         let th_out: Vec<f64> = th_in.iter().map(|t| t * inv_ratio).collect();
-        SensorChannel {
+        Some(SensorChannel {
             name: sim.transmission.sensor.clone(),
             acceleration_g: crate::sensor::sensor_signal(
                 &sim.transmission,
@@ -214,9 +215,11 @@ pub fn simulate(
                     output: &th_out,
                 },
                 sim.seed,
-            ),
-        }
-    });
+            )?,
+        })
+    } else {
+        None
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(sim.seed);
     if let Some(snr) = sim.snr_db {
         for ch in [&mut vert, &mut hor, &mut ax] {
@@ -280,6 +283,32 @@ pub fn simulate(
             stats,
         },
     })
+}
+
+/// A measured FRF of an enabled path must have been read (`frf_file` set without `frf` is a
+/// config that did not go through the loader) and must cover the record's band: from the
+/// slowest shaft's frequency (`speed_rps` × min(1, `output_ratio`)) to
+/// [`crate::sensor::FRF_BAND_FRACTION`] × the sample rate.
+fn check_frf(
+    p: &crate::sensor::TransmissionParams,
+    sim: &SimulationParams,
+    output_ratio: f64,
+) -> Result<()> {
+    if !p.enabled {
+        return Ok(());
+    }
+    match (&p.frf_file, &p.frf) {
+        (Some(path), None) => Err(crate::DynError::Frf {
+            origin: path.display().to_string(),
+            line: None,
+            message: "simulation.transmission.frf_file is set but the file was not read (load the config with gear-experiment, or attach a MeasuredFrf)".into(),
+        }),
+        (_, Some(frf)) => frf.check_covers(
+            sim.speed_rps * output_ratio.min(1.0),
+            crate::sensor::FRF_BAND_FRACTION * sim.sample_rate_hz,
+        ),
+        (None, None) => Ok(()),
+    }
 }
 
 /// Adds white Gaussian noise of RMS rms(x − mean) / 10^(snr/20).

@@ -94,8 +94,12 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     let mut cfg = sc.loaded().config.clone();
     cfg.simulation = sim;
     let resolved = serde_json::to_string(&cfg)?;
+    // The config names a measured FRF file; its values enter the hash too.
+    let frf = gear_experiment::config::frf_hash(&cfg)
+        .map(|h| format!("\nfrf={h}"))
+        .unwrap_or_default();
     let config_hash = gear_experiment::hash::hash_hex(&format!(
-        "{resolved}\ncatalogue={}",
+        "{resolved}\ncatalogue={}{frf}",
         sc.loaded().catalogue_source.hash()
     ));
     if !ctx.json {
@@ -126,29 +130,34 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         &serde_json::from_str(&resolved)?,
     )?;
     if args.csv {
+        let sensor = rec.sensor.as_ref();
         let rows = (0..rec.len()).map(|i| {
-            vec![
+            let mut row = vec![
                 i as f64 / rec.fs_hz,
                 rec.vertical_g[i],
                 rec.horizontal_g[i],
                 rec.axial_g[i],
                 rec.tach[i],
                 rec.gms_n_per_m[i],
-            ]
+            ];
+            if let Some(s) = sensor {
+                row.push(s.acceleration_g[i]);
+            }
+            row
         });
-        csv_in(
-            &out,
-            &format!("{stem}.csv"),
-            &[
-                "time_s",
-                "vertical_g",
-                "horizontal_g",
-                "axial_g",
-                "tach",
-                "gms_n_per_m",
-            ],
-            rows,
-        )?;
+        let mut header = vec![
+            "time_s".to_string(),
+            "vertical_g".into(),
+            "horizontal_g".into(),
+            "axial_g".into(),
+            "tach".into(),
+            "gms_n_per_m".into(),
+        ];
+        if let Some(s) = sensor {
+            header.push(format!("{}_g", s.name));
+        }
+        let header: Vec<&str> = header.iter().map(String::as_str).collect();
+        csv_in(&out, &format!("{stem}.csv"), &header, rows)?;
     }
     if args.plot != "none" {
         plot_record(&plot_in(&out, &format!("{stem}.{}", args.plot))?, &rec)?;
@@ -200,6 +209,13 @@ pub fn write_record(
     for (name, data) in arrays {
         dir.write(format!("{stem}.{name}.npy"), &encode_f64(data))?;
     }
+    // The transmission path's sensor (`simulation.transmission`), under its own name.
+    if let Some(s) = &rec.sensor {
+        dir.write(
+            format!("{stem}.{}.npy", s.name),
+            &encode_f64(&s.acceleration_g),
+        )?;
+    }
     let (zp, zg) = rec.meta.teeth;
     let ratio = f64::from(zp) / f64::from(zg);
     let (shaft, input, output) = match rec.tach_shaft {
@@ -207,14 +223,18 @@ pub fn write_record(
         Shaft::Output => ("output", 1.0 / ratio, 1.0),
     };
     let f = |n: &str| format!("{stem}.{n}.npy");
+    let mut channels = json!({
+        "vertical": f("vertical"), "horizontal": f("horizontal"),
+        "axial": f("axial"), "tach": f("tach"),
+    });
+    if let (Some(s), Some(map)) = (&rec.sensor, channels.as_object_mut()) {
+        map.insert(s.name.clone(), json!(f(&s.name)));
+    }
     let sidecar = json!({
         "format": "gearlab-record",
         "version": 1,
         "fs_hz": rec.fs_hz,
-        "channels": {
-            "vertical": f("vertical"), "horizontal": f("horizontal"),
-            "axial": f("axial"), "tach": f("tach"),
-        },
+        "channels": channels,
         "tach": { "channel": "tach", "shaft": shaft, "pulses_per_rev": rec.tach_pulses_per_rev,
                   "pulse_times_file": f("pulses") },
         "shafts": { "input": input, "output": output },

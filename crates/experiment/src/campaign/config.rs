@@ -66,7 +66,9 @@ pub struct CampaignSection {
     /// Fraction of the healthy records used for training (the paper: 0.9).
     #[serde(default = "default_train_fraction")]
     pub train_fraction: f64,
-    /// Sensor channel analysed (`vertical`, `horizontal`, `axial`).
+    /// Channel analysed: `vertical`, `horizontal`, `axial` (wheel-centre accelerations), or
+    /// the name of the model's transmission-path sensor (`simulation.transmission.sensor`,
+    /// the path enabled).
     #[serde(default = "default_channel")]
     pub channel: String,
     /// Detectors evaluated. The traditional and the sensitive HI are always evaluated (the
@@ -309,15 +311,6 @@ impl CampaignConfig {
                 }
             }
         }
-        if !["vertical", "horizontal", "axial"].contains(&c.channel.as_str()) {
-            problems.push(Problem::new(
-                "campaign.channel",
-                format!(
-                    "unknown channel {:?} (vertical, horizontal, axial)",
-                    c.channel
-                ),
-            ));
-        }
         let base: toml::Table = match toml::from_str(&model_text) {
             Ok(t) => t,
             Err(e) => {
@@ -458,6 +451,27 @@ impl CampaignConfig {
                 }
             }
         }
+        // The channel: a wheel-centre direction, or the model's transmission-path sensor
+        // (checked per variant below when a sweep touches the path).
+        if !config
+            .sweep
+            .keys()
+            .any(|k| k.starts_with("simulation.transmission"))
+        {
+            let tr = base.get("simulation").and_then(|s| s.get("transmission"));
+            let enabled = tr
+                .and_then(|t| t.get("enabled"))
+                .and_then(toml::Value::as_bool)
+                .unwrap_or(false);
+            let default_sensor = gear_dynamics::TransmissionParams::default().sensor;
+            let sensor = tr
+                .and_then(|t| t.get("sensor"))
+                .and_then(toml::Value::as_str)
+                .unwrap_or(default_sensor.as_str());
+            if let Some(msg) = channel_problem(&c.channel, enabled, sensor) {
+                problems.push(Problem::new("campaign.channel", msg));
+            }
+        }
         // The base model itself, with the first speed the campaign will use.
         if base_ok && problems.is_empty() {
             let text = toml::to_string(&base).unwrap_or_default();
@@ -512,8 +526,28 @@ impl CampaignConfig {
                         message: e.to_string(),
                     })?;
                     match crate::config::parse::<ModelConfig>(&model_origin, &text) {
-                        Ok(model) => {
-                            let ps = model.problems(None);
+                        Ok(mut model) => {
+                            // A measured FRF file: relative to the model config (to the
+                            // campaign for the embedded model), its values in the hash.
+                            let mut ps = Vec::new();
+                            let frf_dir = model_dir.as_deref().or(base_dir);
+                            if let Err(e) = crate::config::attach_frf(&mut model, frf_dir) {
+                                ps.push(Problem::new(
+                                    "simulation.transmission.frf_file",
+                                    e.to_string(),
+                                ));
+                            }
+                            ps.extend(model.problems(None));
+                            let tr = &model.simulation.transmission;
+                            if let Some(msg) = channel_problem(&c.channel, tr.enabled, &tr.sensor) {
+                                ps.push(Problem::new("campaign.channel", msg));
+                            }
+                            let text = match crate::config::frf_hash(&model) {
+                                Some(h) => format!(
+                                    "{text}\n# simulation.transmission.frf_file values: fnv1a {h}\n"
+                                ),
+                                None => text,
+                            };
                             if ps.is_empty() {
                                 variants.push(Variant {
                                     index,
@@ -608,6 +642,24 @@ fn work_problems(c: &CampaignSection, v: &Variant) -> Vec<Problem> {
         }
     }
     out
+}
+
+/// Why `channel` cannot be analysed, if it cannot: a wheel-centre direction always can, the
+/// transmission path's sensor when the path is on and has that name.
+fn channel_problem(channel: &str, path_enabled: bool, sensor: &str) -> Option<String> {
+    if ["vertical", "horizontal", "axial"].contains(&channel) || (path_enabled && channel == sensor)
+    {
+        return None;
+    }
+    Some(if path_enabled {
+        format!(
+            "unknown channel {channel:?} (vertical, horizontal, axial, or the model's sensor {sensor:?})"
+        )
+    } else {
+        format!(
+            "unknown channel {channel:?} (vertical, horizontal, axial; a sensor channel needs simulation.transmission.enabled = true and sensor = {channel:?})"
+        )
+    })
 }
 
 /// Most variants a sweep may expand into.
