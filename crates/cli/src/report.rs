@@ -440,6 +440,11 @@ fn write_summary(
         s,
         "Each checkable claim of the source paper (O. Matania et al., localized tooth breakage in helical gears: multi-slice fault modelling and a sensitive health indicator, Structural Health Monitoring, SAGE, 2025, doi:10.1177/14759217251369337), the value this run measured (computed from this run's data by `gear_experiment::campaign::claims`), and the criterion for \"reproduced\". Also in [claims.json](claims.json).\n"
     );
+    let _ = writeln!(
+        s,
+        "Conditions of the HI claims: {}. The σ values scale with the SA block length and the healthy spread (see docs/detector.md, \"Block length and error grade of the default campaign\").\n",
+        gear_experiment::campaign::claims::conditions(r)
+    );
     let _ = writeln!(s, "{}", claims_text(cl));
     let _ = writeln!(
         s,

@@ -153,7 +153,7 @@ pub fn claims(r: &Resolved, ev: &Evaluation) -> Result<Vec<Claim>> {
     // Kurtosis: low except a CT3/CT4 peak (30 rps).
     let mut c = Claim::new(
         "kurtosis_peak_ct3_ct4",
-        "the difference-signal kurtosis stays low except for a peak at CT3/CT4 (30 rps)",
+        "the difference-signal kurtosis stays low except for a peak at CT3/CT4 (30 rps; simulation and experiment, Fig. 8)",
         "the faulty state with the highest mean kurtosis at 30 rps is CT3 or CT4",
     );
     if let Some(g) = g30
@@ -164,9 +164,20 @@ pub fn claims(r: &Resolved, ev: &Evaluation) -> Result<Vec<Claim>> {
             .max_by(|a, b| a.diff_kurtosis.total_cmp(&b.diff_kurtosis))
     {
         let healthy = g.rows.first().map_or(f64::NAN, |x| x.diff_kurtosis);
+        let ct34: Vec<String> = g
+            .rows
+            .iter()
+            .filter(|x| x.state == "CT3" || x.state == "CT4")
+            .map(|x| format!("{} {:.2}", x.state, x.diff_kurtosis))
+            .collect();
+        let ct34 = if ct34.is_empty() {
+            "CT3/CT4 not in this run".to_string()
+        } else {
+            ct34.join(", ")
+        };
         c = c.set(
             format!(
-                "highest: {} at {:.2} (healthy {:.2})",
+                "highest: {} at {:.2}; {ct34} (healthy {:.2})",
                 top.state, top.diff_kurtosis, healthy
             ),
             top.diff_kurtosis,
@@ -177,89 +188,159 @@ pub fn claims(r: &Resolved, ev: &Evaluation) -> Result<Vec<Claim>> {
 
     // HI claims per speed.
     for g in [g45, g30].into_iter().flatten() {
-        let sp = fmt(g.speed_rps);
-        let weak: Vec<&Row> = g
-            .rows
-            .iter()
-            .filter(|x| {
-                x.state.starts_with("CT") || matches!(x.state.as_str(), "BT1" | "BT2" | "BT3")
-            })
-            .collect();
-        let mut c = Claim::new(
-            &format!("traditional_poor_{sp}rps"),
-            "the traditional HI detects CT1–CT4 and BT1–BT3 poorly",
-            "every one of these states has a traditional median HI < 3σ",
-        );
-        if !weak.is_empty() {
-            let (lo, hi) = span(weak.iter().map(|x| x.traditional.median_sigma));
-            c = c.set(
-                format!(
-                    "{sp} rps: traditional median {lo:.1}–{hi:.1}σ over {} states",
-                    weak.len()
-                ),
-                hi,
-                hi < 3.0,
-            );
-        }
-        out.push(c);
-
-        let target = if (g.speed_rps - 45.0).abs() < 1e-9 {
-            10.0
-        } else {
-            100.0
-        };
-        let ct: Vec<&Row> = g
-            .rows
-            .iter()
-            .filter(|x| x.state.starts_with("CT"))
-            .collect();
-        let mut c = Claim::new(
-            &format!("sensitive_ct_{sp}rps"),
-            &format!("the sensitive HI scores every CT state above {target:.0}σ at {sp} rps"),
-            &format!("the lowest sensitive median HI over CT states > {target:.0}σ"),
-        );
-        if !ct.is_empty() {
-            let (lo, hi) = span(ct.iter().map(|x| x.sensitive.median_sigma));
-            c = c.set(
-                format!("{sp} rps: sensitive median {lo:.1}–{hi:.1}σ over CT"),
-                lo,
-                lo > target,
-            );
-        }
-        out.push(c);
-
-        let faulty: Vec<&Row> = g.rows.iter().filter(|x| x.state != "healthy").collect();
-        let mut c = Claim::new(
-            &format!("sensitive_beats_traditional_{sp}rps"),
-            "the sensitive HI exceeds the traditional HI for every faulty state",
-            "sensitive median σ > traditional median σ for every faulty state",
-        );
-        if !faulty.is_empty() {
-            let losers: Vec<String> = faulty
-                .iter()
-                .filter(|x| x.sensitive.median_sigma <= x.traditional.median_sigma)
-                .map(|x| {
-                    format!(
-                        "{} {:.1} vs {:.1}σ",
-                        x.state, x.sensitive.median_sigma, x.traditional.median_sigma
-                    )
-                })
-                .collect();
-            let wins = faulty.len() - losers.len();
-            let tail = if losers.is_empty() {
-                String::new()
-            } else {
-                format!(" (not: {})", losers.join(", "))
-            };
-            c = c.set(
-                format!("{sp} rps: {wins} of {} states{tail}", faulty.len()),
-                wins as f64,
-                losers.is_empty(),
-            );
-        }
-        out.push(c);
+        out.extend(hi_claims(g));
     }
     Ok(out)
+}
+
+/// The HI claims of one speed group: the traditional HI poor on CT/BT1–BT3, the sensitive HI
+/// above the paper's level on CT, the sensitive HI beating the traditional one everywhere.
+fn hi_claims(g: &Group) -> Vec<Claim> {
+    let mut out = Vec::new();
+    let sp = fmt(g.speed_rps);
+    let ct: Vec<&Row> = g
+        .rows
+        .iter()
+        .filter(|x| x.state.starts_with("CT"))
+        .collect();
+    let bt13: Vec<&Row> = g
+        .rows
+        .iter()
+        .filter(|x| matches!(x.state.as_str(), "BT1" | "BT2" | "BT3"))
+        .collect();
+    let mut c = Claim::new(
+        &format!("traditional_poor_{sp}rps"),
+        "the traditional HI struggles to detect most of the CT faults and performs poorly on BT1–BT3 (measured data, Fig. 11)",
+        "traditional median HI < 3σ for most (more than half) of the CT states and for every BT1–BT3 state in the run",
+    );
+    if !(ct.is_empty() && bt13.is_empty()) {
+        let list = |v: &[&Row]| {
+            v.iter()
+                .map(|x| format!("{} {:.1}σ", x.state, x.traditional.median_sigma))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let ct_weak = ct
+            .iter()
+            .filter(|x| x.traditional.median_sigma < 3.0)
+            .count();
+        let bt_weak = bt13
+            .iter()
+            .filter(|x| x.traditional.median_sigma < 3.0)
+            .count();
+        let ok = 2 * ct_weak > ct.len() && bt_weak == bt13.len();
+        c = c.set(
+            format!(
+                "{sp} rps traditional median: {}; {}; below 3σ: {ct_weak} of {} CT, {bt_weak} of {} BT1–BT3",
+                if ct.is_empty() { "no CT state".into() } else { list(&ct[..]) },
+                if bt13.is_empty() { "no BT1–BT3 state".into() } else { list(&bt13[..]) },
+                ct.len(),
+                bt13.len()
+            ),
+            (ct_weak + bt_weak) as f64,
+            ok,
+        );
+    }
+    out.push(c);
+
+    let target = if (g.speed_rps - 45.0).abs() < 1e-9 {
+        10.0
+    } else {
+        100.0
+    };
+    let mut c = Claim::new(
+        &format!("sensitive_ct_{sp}rps"),
+        &format!(
+            "the sensitive HI scores the CT states above {target:.0}σ at {sp} rps (measured data, Fig. 11)"
+        ),
+        &format!("the lowest sensitive median HI over CT states > {target:.0}σ"),
+    );
+    if !ct.is_empty() {
+        let (lo, _) = span(ct.iter().map(|x| x.sensitive.median_sigma));
+        c = c.set(
+            format!(
+                "{sp} rps sensitive median: {}",
+                ct.iter()
+                    .map(|x| format!("{} {:.1}σ", x.state, x.sensitive.median_sigma))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            lo,
+            lo > target,
+        );
+    }
+    out.push(c);
+
+    let faulty: Vec<&Row> = g.rows.iter().filter(|x| x.state != "healthy").collect();
+    let mut c = Claim::new(
+        &format!("sensitive_beats_traditional_{sp}rps"),
+        "the sensitive HI exceeds the traditional HI for every faulty state (measured data, Fig. 11)",
+        "sensitive median σ > traditional median σ for every faulty state",
+    );
+    if !faulty.is_empty() {
+        let losers: Vec<String> = faulty
+            .iter()
+            .filter(|x| x.sensitive.median_sigma <= x.traditional.median_sigma)
+            .map(|x| {
+                format!(
+                    "{} {:.1} vs {:.1}σ",
+                    x.state, x.sensitive.median_sigma, x.traditional.median_sigma
+                )
+            })
+            .collect();
+        let wins = faulty.len() - losers.len();
+        let tail = if losers.is_empty() {
+            String::new()
+        } else {
+            format!(" (not: {})", losers.join(", "))
+        };
+        c = c.set(
+            format!("{sp} rps: {wins} of {} states{tail}", faulty.len()),
+            wins as f64,
+            losers.is_empty(),
+        );
+    }
+    out.push(c);
+    out
+}
+
+/// The run conditions the HI claims depend on, in words: the SA block length and the
+/// manufacturing errors of the base variant (see `docs/detector.md`, "Block length and error
+/// grade of the default campaign").
+pub fn conditions(r: &Resolved) -> String {
+    let c = &r.config.campaign;
+    let blocks = match c.revs_per_block {
+        Some(k) => format!("SA blocks of {k} gear revolution(s)"),
+        None => "one SA per record".to_string(),
+    };
+    let Some(v) = r.variants.first() else {
+        return blocks;
+    };
+    let st = &v.model.stiffness;
+    let q = v.model.gear.din_quality;
+    let errors = match (st.profile_errors, st.pitch_errors) {
+        (true, true) => format!(
+            "profile errors DIN {q}, pitch errors grade {}",
+            st.pitch_grade.unwrap_or(q)
+        ),
+        (true, false) => format!("profile errors DIN {q}, no pitch errors"),
+        (false, true) => format!(
+            "ideal profiles, pitch errors grade {}",
+            st.pitch_grade.unwrap_or(q)
+        ),
+        (false, false) => "ideal profiles, no pitch errors".to_string(),
+    };
+    let snr = v
+        .model
+        .simulation
+        .snr_db
+        .map_or("no measurement noise".to_string(), |d| {
+            format!("SNR {d} dB")
+        });
+    format!(
+        "{blocks}; {errors}; {snr}; {} s per record; channel {}",
+        c.seconds_per_record, c.channel
+    )
 }
 
 /// The claims about the healthy mesh (single-pair span, GMS vs contact line, GMS minimum).
@@ -439,6 +520,7 @@ fn fmt(rps: f64) -> String {
 
 #[cfg(test)]
 mod tests {
+    use super::super::evaluate::HiRow;
     use super::*;
 
     #[test]
@@ -449,5 +531,111 @@ mod tests {
         let c: Vec<f64> = a.iter().map(|x| -x).collect();
         assert!((pearson(&a, &b) - 1.0).abs() < 1e-12);
         assert!((pearson(&a, &c) + 1.0).abs() < 1e-12);
+    }
+    fn row(state: &str, trad: f64, sens: f64) -> Row {
+        let hi = |m: f64| HiRow {
+            median_sigma: m,
+            mean_sigma: m,
+            std_sigma: 0.0,
+            auc: None,
+            detect_3sigma: 0.0,
+            detect_6sigma: 0.0,
+        };
+        Row {
+            variant: "base".into(),
+            speed_rps: 30.0,
+            state: state.into(),
+            blocks: 1,
+            gms_mean_n_per_m: 4e8,
+            diff_rms: 1.0,
+            diff_kurtosis: 3.0,
+            traditional: hi(trad),
+            sensitive: hi(sens),
+            extra: Default::default(),
+        }
+    }
+
+    fn group(rows: Vec<Row>) -> Group {
+        Group {
+            label: "base 30 rps".into(),
+            variant: 0,
+            speed_rps: 30.0,
+            teeth: (35, 18),
+            fs_hz: 50_000.0,
+            nominal_gear_hz: 15.4,
+            max_order: 100,
+            rows,
+            states: Vec::new(),
+            n_train_blocks: 9,
+            samples_per_rev: 1024,
+        }
+    }
+
+    fn verdicts(g: &Group) -> Vec<(String, Option<bool>, Option<f64>)> {
+        hi_claims(g)
+            .into_iter()
+            .map(|c| (c.id, c.reproduced, c.value))
+            .collect()
+    }
+
+    #[test]
+    fn hi_claims_are_decided_from_the_table_values() {
+        // Reference: hand-made tables whose verdicts follow from the stated criteria. The paper's
+        // picture: traditional < 3σ on most CT (3 of 4) and all BT1–BT3, sensitive > 100σ on CT
+        // at 30 rps and above the traditional HI everywhere.
+        let paper = group(vec![
+            row("healthy", 0.1, 0.2),
+            row("CT1", 5.0, 120.0),
+            row("CT2", 1.0, 150.0),
+            row("CT3", 2.0, 130.0),
+            row("CT4", 2.5, 200.0),
+            row("BT1", 1.0, 300.0),
+            row("BT2", 2.0, 250.0),
+            row("BT3", 0.5, 260.0),
+            row("MT", 40.0, 90.0),
+        ]);
+        assert_eq!(
+            verdicts(&paper),
+            [
+                ("traditional_poor_30rps".to_string(), Some(true), Some(6.0)),
+                ("sensitive_ct_30rps".to_string(), Some(true), Some(120.0)),
+                (
+                    "sensitive_beats_traditional_30rps".to_string(),
+                    Some(true),
+                    Some(8.0)
+                ),
+            ]
+        );
+        // Two CT states of four below 3σ is not "most"; one BT1–BT3 state above 3σ fails too;
+        // CT4 below 100σ; MT lost to the traditional HI.
+        let other = group(vec![
+            row("healthy", 0.1, 0.2),
+            row("CT1", 5.0, 120.0),
+            row("CT2", 1.0, 150.0),
+            row("CT3", 4.0, 130.0),
+            row("CT4", 2.5, 99.0),
+            row("BT2", 3.5, 250.0),
+            row("MT", 40.0, 30.0),
+        ]);
+        let v = verdicts(&other);
+        assert_eq!(v[0].1, Some(false), "{v:?}");
+        assert_eq!(
+            v[1],
+            ("sensitive_ct_30rps".to_string(), Some(false), Some(99.0))
+        );
+        assert_eq!(v[2].1, Some(false));
+        let text: Vec<String> = hi_claims(&other).into_iter().map(|c| c.measured).collect();
+        assert!(
+            text[0].contains("CT3 4.0σ") && text[0].contains("2 of 4 CT"),
+            "{}",
+            text[0]
+        );
+        assert!(text[2].contains("MT 30.0 vs 40.0σ"), "{}", text[2]);
+        // No CT and no BT1–BT3 in the run: not measurable, not "not reproduced".
+        let none = group(vec![row("healthy", 0.1, 0.2), row("MT", 4.0, 9.0)]);
+        let v = verdicts(&none);
+        assert_eq!(v[0].1, None);
+        assert_eq!(v[1].1, None);
+        assert_eq!(v[2].1, Some(true));
     }
 }
