@@ -65,6 +65,7 @@ impl MeshModel for RectangularMesh {
                 stiffness_n_per_m: self.base_stiffness_n_per_m,
                 z_m: 0.0,
                 error_m: 0.0,
+                off_path: false,
             });
         }
         let i = s.floor() as i64;
@@ -81,6 +82,7 @@ impl MeshModel for RectangularMesh {
                         stiffness_n_per_m: k,
                         z_m: z,
                         error_m: 0.0,
+                        off_path: false,
                     });
                 }
             }
@@ -177,6 +179,7 @@ impl MeshModel for SmoothMesh {
             stiffness_n_per_m: self.k(s),
             z_m: 0.0,
             error_m: 0.0,
+            off_path: false,
         });
     }
 

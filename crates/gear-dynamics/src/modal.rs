@@ -300,17 +300,36 @@ impl Basis {
     }
 }
 
-/// The moments of the slices active (closed) at deflections d, and the GMS of all of them.
+/// The moments of the slices active (closed) at deflections d, and the GMS of all of them
+/// (off-path candidates: always unilateral, counted only when closed).
 fn active_moments(buf: &[SliceContact], d: [f64; 2], unilateral: bool) -> (MeshMoments, f64) {
     let mut m = MeshMoments::default();
     let mut gms = 0.0;
     for c in buf {
-        gms += c.stiffness_n_per_m;
-        if !unilateral || d[0] + c.z_m * d[1] - c.error_m > 0.0 {
+        let closed = d[0] + c.z_m * d[1] - c.error_m > 0.0;
+        if !c.off_path || closed {
+            gms += c.stiffness_n_per_m;
+        }
+        if (!unilateral && !c.off_path) || closed {
             m.add(c.stiffness_n_per_m, c.z_m, c.error_m);
         }
     }
     (m, gms)
+}
+
+/// The moments `m` of the slices on the path plus the off-path candidates of `off` closed at
+/// d, the stiffness those add and how many they are.
+fn with_off_path(m: &MeshMoments, off: &[SliceContact], d: [f64; 2]) -> (MeshMoments, f64, usize) {
+    let mut t = *m;
+    let (mut k, mut n) = (0.0, 0usize);
+    for c in off {
+        if d[0] + c.z_m * d[1] - c.error_m > 0.0 {
+            t.add(c.stiffness_n_per_m, c.z_m, c.error_m);
+            k += c.stiffness_n_per_m;
+            n += 1;
+        }
+    }
+    (t, k, n)
 }
 
 /// The mesh evaluated at one node: the departure g, the total normal force and the GMS.
@@ -328,6 +347,8 @@ struct Solver<'r, 'a> {
     ebar: [f64; 2],
     d_s: [f64; 2],
     buf: Vec<SliceContact>,
+    /// Off-path candidates at the current node (not in the moments).
+    off: Vec<SliceContact>,
     newton_iterations: u64,
     contact_loads: u64,
     moment_evals: u64,
@@ -400,10 +421,13 @@ impl Solver<'_, '_> {
     /// in the buffer; the flag says so).
     fn moments(&mut self, s: f64) -> (MeshMoments, bool) {
         self.moment_evals += 1;
-        match self.rhs.mesh.moments(s) {
+        match self.rhs.mesh.moments_and_off_path(s, &mut self.off) {
             Some(m) => (m, false),
             None => {
                 self.load_contacts(s);
+                self.off.clear();
+                self.off
+                    .extend(self.buf.iter().filter(|c| c.off_path).copied());
                 (MeshMoments::from_contacts(&self.buf), true)
             }
         }
@@ -413,7 +437,8 @@ impl Solver<'_, '_> {
     fn mesh_at(&mut self, s: f64, d: [f64; 2]) -> MeshAt {
         let (m, loaded) = self.moments(s);
         if !self.rhs.unilateral || m.all_closed(d[0], d[1]) {
-            return self.mesh_departure(&m, m.k, d);
+            let (mt, k_off, _) = with_off_path(&m, &self.off, d);
+            return self.mesh_departure(&mt, m.k + k_off, d);
         }
         if !loaded {
             self.load_contacts(s);
@@ -433,11 +458,21 @@ impl Solver<'_, '_> {
         t: f64,
     ) -> Result<([f64; 2], MeshAt)> {
         let (m, loaded) = self.moments(s);
-        let closed = self.linear_solution(&m, dp, sm);
-        if let Some(d) = closed
-            && (!self.rhs.unilateral || m.all_closed(d[0], d[1]))
-        {
-            return Ok((d, self.mesh_departure(&m, m.k, d)));
+        let mut closed = self.linear_solution(&m, dp, sm);
+        // The off-path candidates: the active-set iteration over them alone while every slice
+        // on the path stays closed.
+        let mut prev = (0usize, 0.0);
+        for _ in 0..16 {
+            let Some(d) = closed else { break };
+            let (mt, k_off, n) = with_off_path(&m, &self.off, d);
+            if (n, k_off) == prev {
+                if !self.rhs.unilateral || m.all_closed(d[0], d[1]) {
+                    return Ok((d, self.mesh_departure(&mt, m.k + k_off, d)));
+                }
+                break;
+            }
+            prev = (n, k_off);
+            closed = self.linear_solution(&mt, dp, sm);
         }
         if !loaded {
             self.load_contacts(s);
@@ -531,6 +566,7 @@ pub fn run(
         ebar: [avg.e0, avg.e1],
         d_s,
         buf: Vec::with_capacity(256),
+        off: Vec::with_capacity(64),
         newton_iterations: 0,
         contact_loads: 0,
         moment_evals: 0,

@@ -139,14 +139,16 @@ impl<'a> Rhs<'a> {
         let (mut f0, mut f1, mut gms) = (0.0, 0.0, 0.0);
         for c in buf.iter() {
             let d = d0 + c.z_m * d1 - c.error_m;
-            let f = if self.unilateral && d <= 0.0 {
+            let f = if (self.unilateral || c.off_path) && d <= 0.0 {
                 0.0
             } else {
                 c.stiffness_n_per_m * d
             };
             f0 += f;
             f1 += f * c.z_m;
-            gms += c.stiffness_n_per_m;
+            if !c.off_path || d > 0.0 {
+                gms += c.stiffness_n_per_m;
+            }
         }
         if !(f0.is_finite() && f1.is_finite()) && self.bad.get().is_none() {
             self.bad.set(Some(t));
@@ -189,7 +191,7 @@ impl<'a> Rhs<'a> {
         let (mut f0, mut f1) = (0.0, 0.0);
         for c in buf.iter() {
             let d = d0 + c.z_m * d1 - c.error_m;
-            if !self.unilateral || d > 0.0 {
+            if !(self.unilateral || c.off_path) || d > 0.0 {
                 let f = c.stiffness_n_per_m * (a0 + c.z_m * a1);
                 f0 += f;
                 f1 += f * c.z_m;

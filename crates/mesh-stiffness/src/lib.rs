@@ -54,6 +54,7 @@ pub mod din3962;
 pub mod error;
 pub mod iso6336;
 pub mod mesh;
+pub mod offpath;
 pub mod params;
 pub mod pem;
 mod quad;
@@ -78,7 +79,12 @@ pub struct SliceContact {
     /// Axial position of the slice along the face width, measured from the face centre, m.
     pub z_m: f64,
     /// Profile-error (composite) separation of this slice's contact, along the line of action, m.
+    /// For an off-path candidate: its whole no-load separation (tip-corner gap included).
     pub error_m: f64,
+    /// A candidate contact off the path of contact (a tip corner, [`offpath`]): it carries load
+    /// only while closed, and counts in the GMS only then; it is not part of
+    /// [`MeshModel::moments`].
+    pub off_path: bool,
 }
 
 /// Stiffness-weighted sums over the slices in contact at one mesh position: all a dynamic model
@@ -134,10 +140,10 @@ impl MeshMoments {
         self.e_max = self.e_max.max(e);
     }
 
-    /// The moments of a list of contacts.
+    /// The moments of a list of contacts (the off-path candidates are not part of them).
     pub fn from_contacts(contacts: &[SliceContact]) -> Self {
         let mut m = Self::default();
-        for c in contacts {
+        for c in contacts.iter().filter(|c| !c.off_path) {
             m.add(c.stiffness_n_per_m, c.z_m, c.error_m);
             m.z_min = m.z_min.min(c.z_m);
             m.z_max = m.z_max.max(c.z_m);
@@ -183,6 +189,15 @@ pub trait MeshModel: Send + Sync {
         None
     }
 
+    /// [`MeshModel::moments`] at `s`, and in `out` the off-path candidate contacts at `s` (tip
+    /// corners that may close under load, flagged [`SliceContact::off_path`], with their whole
+    /// no-load separation in `error_m`, the error coupling applied); they are not part of the
+    /// moments. Default: no candidates.
+    fn moments_and_off_path(&self, s: f64, out: &mut Vec<SliceContact>) -> Option<MeshMoments> {
+        out.clear();
+        self.moments(s)
+    }
+
     /// Mesh positions in `[s0, s1)` where the stiffness jumps strongly (a fault entering or
     /// leaving contact), so that an adaptive solver can stop on them. Default: none.
     fn discontinuities(&self, s0: f64, s1: f64) -> Vec<f64> {
@@ -210,6 +225,7 @@ impl MeshModel for ConstantMesh {
             stiffness_n_per_m: self.stiffness_n_per_m,
             z_m: 0.0,
             error_m: 0.0,
+            off_path: false,
         });
     }
 
@@ -238,6 +254,7 @@ mod tests {
             stiffness_n_per_m: 1.0,
             z_m: 1.0,
             error_m: 1.0,
+            off_path: false,
         }];
         m.contacts(12.3, &mut out);
         assert_eq!(out.len(), 1);

@@ -28,6 +28,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::din3962::{PitchErrors, PitchTolerances, ProfileErrors};
 use crate::error::{Result, StiffnessError};
 use crate::iso6336::{self, IsoEstimate, IsoInput};
+use crate::offpath::CornerTable;
 use crate::params::{ErrorCoupling, SliceModelKind, StiffnessParams};
 use crate::pem::{LineOfAction, Material, PemPairStiffness, ToothSection, rack_root_half_angle};
 use crate::slice::{IsoConstantStiffness, SliceStiffness};
@@ -136,6 +137,11 @@ struct FaultLayer {
     all_removed: bool,
     /// The slices with at least one removed interval (ascending).
     damaged: Vec<usize>,
+    /// Per slice, 1 + the index of its start-side (gear tip) corner in [`OffPath::corners`]
+    /// (0: none); empty without off-path contact.
+    corner_start: Vec<u32>,
+    /// The same for the end-side (pinion tip) corner.
+    corner_end: Vec<u32>,
 }
 
 impl FaultLayer {
@@ -174,6 +180,8 @@ impl FaultLayer {
             n_intervals,
             all_removed: self.all_removed || other.all_removed,
             damaged,
+            corner_start: Vec::new(),
+            corner_end: Vec::new(),
         }
     }
 }
@@ -251,6 +259,31 @@ impl FaultLayers {
                 .map(|c| &c.2),
         }
     }
+}
+
+/// One tip corner that may touch the mating flank off the path of contact.
+#[derive(Debug, Clone)]
+struct Corner {
+    /// Roll position where the corner meets the line of action, cycles (0: the gear's tip at
+    /// A; ε_α: the pinion's tip at E; between: the edge of a shortened tooth).
+    u: f64,
+    /// Start side (gear corner, candidates at u < `u`) or end side (pinion corner, u > `u`).
+    start: bool,
+    /// Stiffness of a slice loaded there (the slice stiffness at `u`), N/m.
+    k: f64,
+    /// Tip relief of the corner's wheel at the corner's radius, m.
+    relief: f64,
+    table: CornerTable,
+}
+
+/// The off-path (tip-corner) contact candidates of a mesh.
+#[derive(Debug, Clone)]
+struct OffPath {
+    corners: Vec<Corner>,
+    /// Indices of the intact teeth's corners (gear tip at A, pinion tip at E) in `corners`.
+    intact: [Option<usize>; 2],
+    /// Lowest and highest roll position at which any corner has a candidate, cycles.
+    reach: (f64, f64),
 }
 
 /// Where one pair sits in the table (the aligned moments' per-slice helper).
@@ -339,6 +372,8 @@ pub struct TabulatedMesh {
     pre_ep: Vec<[f64; 3]>,
     pre_eg: Vec<[f64; 3]>,
     fault: FaultLayers,
+    /// Off-path contact candidates (None: `off_path_contact = false`).
+    off: Option<OffPath>,
     errors: Option<(ProfileErrors, ProfileErrors)>,
     pitch: Option<(PitchErrors, PitchErrors)>,
     /// Lead crowning of both wheels as the coefficient c of the separation c z² (m⁻¹; 0: none).
@@ -514,7 +549,7 @@ impl TabulatedMesh {
             .iter()
             .map(|f| Self::fault_layer(pair, params, *f, eps_alpha))
             .collect::<Result<Vec<_>>>()?;
-        let fault = FaultLayers::new(layers, (zp, zg), params.slices, eps_alpha);
+        let mut fault = FaultLayers::new(layers, (zp, zg), params.slices, eps_alpha);
 
         let errors = if params.profile_errors {
             let grade = pair.params().din_quality;
@@ -617,6 +652,19 @@ impl TabulatedMesh {
             }
         }
         let has_errors = !err_p.is_empty() || crown_c != 0.0;
+        let off = if params.off_path_contact {
+            let k_at_u = |u: f64| -> f64 {
+                let x = u.clamp(0.0, eps_alpha) / du;
+                let i = (x as usize).min(last - 1);
+                let [a, b] = k_lin[i];
+                a + (x - i as f64) * b
+            };
+            Some(Self::off_path_corners(
+                pair, params, &mut fault, eps_alpha, &k_at_u,
+            ))
+        } else {
+            None
+        };
         let z_sums = [
             slices.z_m.iter().sum(),
             slices.z_m.iter().map(|z| z * z).sum(),
@@ -689,6 +737,7 @@ impl TabulatedMesh {
             pre_ep,
             pre_eg,
             fault,
+            off,
             errors,
             pitch,
             crown_c,
@@ -697,6 +746,96 @@ impl TabulatedMesh {
             stiffness_period,
             period,
         })
+    }
+
+    /// The tip corners of the intact teeth and, per slice of each damaged tooth, the corner of
+    /// its remaining material (the start of its first present stretch of the path is a gear
+    /// corner, the end of its last one a pinion corner), attached to the fault layers.
+    fn off_path_corners(
+        pair: &GearPair,
+        params: &StiffnessParams,
+        fault: &mut FaultLayers,
+        eps_alpha: f64,
+        k_at_u: &dyn Fn(f64) -> f64,
+    ) -> OffPath {
+        let cap = params.off_path_max_separation_um * 1e-6;
+        let (l_a, _) = pair.path_of_contact_m();
+        let p_bt = pair.transverse_base_pitch_m();
+        let mods = (
+            pair.params().pinion_modification,
+            pair.params().gear_modification,
+        );
+        let mut corners: Vec<Corner> = Vec::new();
+        let corner_at = |u: f64, start: bool, corners: &mut Vec<Corner>| -> Option<usize> {
+            if let Some(i) = corners.iter().position(|c| c.start == start && c.u == u) {
+                return Some(i);
+            }
+            let (member, wheel, m) = if start {
+                (Member::Gear, pair.gear(), &mods.1)
+            } else {
+                (Member::Pinion, pair.pinion(), &mods.0)
+            };
+            let r_t = pair.contact_radius(member, l_a + u * p_bt);
+            let table = CornerTable::new(pair, member, r_t, u, cap)?;
+            let rb = wheel.base_radius_m;
+            let relief = m.relief_at(wheel, (r_t * r_t - rb * rb).max(0.0).sqrt());
+            corners.push(Corner {
+                u,
+                start,
+                k: k_at_u(u),
+                relief,
+                table,
+            });
+            Some(corners.len() - 1)
+        };
+        let intact = [
+            corner_at(0.0, true, &mut corners),
+            corner_at(eps_alpha, false, &mut corners),
+        ];
+        let n_slices = params.slices;
+        let attach = |fl: &mut FaultLayer, corners: &mut Vec<Corner>| {
+            let mut bounds = Vec::with_capacity(fl.n_intervals + 1);
+            bounds.push(0.0);
+            bounds.extend_from_slice(&fl.breaks);
+            bounds.push(eps_alpha);
+            let (mut cs, mut ce) = (vec![0u32; n_slices], vec![0u32; n_slices]);
+            if !fl.all_removed {
+                for j in 0..n_slices {
+                    let row = &fl.present[j * fl.n_intervals..(j + 1) * fl.n_intervals];
+                    let (Some(first), Some(last)) =
+                        (row.iter().position(|&p| p), row.iter().rposition(|&p| p))
+                    else {
+                        continue;
+                    };
+                    let enc = |i: Option<usize>| i.map_or(0, |i| i as u32 + 1);
+                    cs[j] = enc(corner_at(bounds[first], true, corners));
+                    ce[j] = enc(corner_at(bounds[last + 1], false, corners));
+                }
+            }
+            fl.corner_start = cs;
+            fl.corner_end = ce;
+        };
+        for fl in fault.teeth.iter_mut() {
+            attach(fl, &mut corners);
+        }
+        for (_, _, fl) in fault.both.iter_mut() {
+            attach(fl, &mut corners);
+        }
+        let lo = corners
+            .iter()
+            .filter(|c| c.start)
+            .map(|c| c.u - c.table.window)
+            .fold(0.0, f64::min);
+        let hi = corners
+            .iter()
+            .filter(|c| !c.start)
+            .map(|c| c.u + c.table.window)
+            .fold(eps_alpha, f64::max);
+        OffPath {
+            corners,
+            intact,
+            reach: (lo, hi),
+        }
     }
 
     fn fault_layer(
@@ -794,6 +933,8 @@ impl TabulatedMesh {
             damaged,
             n_intervals,
             all_removed: f.mask.is_all_removed(),
+            corner_start: Vec::new(),
+            corner_end: Vec::new(),
         })
     }
 
@@ -1193,17 +1334,35 @@ impl MeshModel for TabulatedMesh {
 
     fn contacts(&self, s: f64, out: &mut Vec<SliceContact>) {
         self.contacts_per_slice(s, out);
+        let mut e = 0.0;
         if self.error_coupling == ErrorCoupling::Equivalent && self.has_errors {
             let (mut k, mut ke) = (0.0, 0.0);
             for c in out.iter() {
                 k += c.stiffness_n_per_m;
                 ke += c.stiffness_n_per_m * c.error_m;
             }
-            let e = if k > 0.0 { ke / k } else { 0.0 };
+            e = if k > 0.0 { ke / k } else { 0.0 };
             for c in out.iter_mut() {
                 c.error_m = e;
             }
         }
+        self.off_path_contacts(s, e, out);
+    }
+
+    fn moments_and_off_path(&self, s: f64, out: &mut Vec<SliceContact>) -> Option<MeshMoments> {
+        out.clear();
+        let m = self.moments_at(s);
+        if self.off.is_some() {
+            let e =
+                if self.error_coupling == ErrorCoupling::Equivalent && self.has_errors && m.k > 0.0
+                {
+                    m.ke / m.k
+                } else {
+                    0.0
+                };
+            self.off_path_contacts(s, e, out);
+        }
+        Some(m)
     }
 
     fn stiffness(&self, s: f64) -> f64 {
@@ -1224,6 +1383,182 @@ impl MeshModel for TabulatedMesh {
 }
 
 impl TabulatedMesh {
+    /// Whether the mesh lists off-path (tip-corner) candidates (`off_path_contact`).
+    pub fn has_off_path_contact(&self) -> bool {
+        self.off.is_some()
+    }
+
+    /// The no-load tip-corner separation of the intact teeth at `du` mesh cycles beyond the
+    /// path (gear corner before A when `start`, pinion corner after E otherwise), m, with the
+    /// corner's tip relief; None beyond the candidate window or without off-path contact.
+    pub fn corner_separation_m(&self, start: bool, du: f64) -> Option<f64> {
+        let op = self.off.as_ref()?;
+        let c = &op.corners[op.intact[usize::from(!start)]?];
+        c.table.at(du).map(|g| g + c.relief)
+    }
+
+    /// Appends to `out` the off-path candidates at `s`: for every slice of every pair whose
+    /// roll position lies beyond a tip corner (before A, after E, or before the first remaining
+    /// material of a shortened tooth), within the window where the corner's no-load separation
+    /// is below `off_path_max_separation_um`: stiffness the slice stiffness at the corner times
+    /// the share of the slice off the path (1 − its entry weight), separation the corner gap
+    /// plus `e_mean` and the corner's relief (equivalent coupling: `e_mean` is the mean
+    /// separation of the slices on the path) or plus the pair's own separation at the corner and
+    /// the crowning (per-slice coupling). Nothing without off-path contact.
+    pub fn off_path_contacts(&self, s: f64, e_mean: f64, out: &mut Vec<SliceContact>) {
+        let Some(op) = self.off.as_ref() else {
+            return;
+        };
+        if !s.is_finite() {
+            return;
+        }
+        let ns = self.z_m.len();
+        let step = self.lag_step;
+        let half = 0.5 * step;
+        let base = s - self.lag0;
+        let (lo, hi) = (op.reach.0 - half, op.reach.1 + half);
+        let n_hi = ffloor(base - lo) as i64;
+        let n_lo = fceil(base - hi - (ns - 1) as f64 * step) as i64;
+        let per_slice = self.error_coupling == ErrorCoupling::PerSlice;
+        let (zp, zg) = (i64::from(self.teeth.0), i64::from(self.teeth.1));
+        for n in n_lo..=n_hi {
+            let tp = n.rem_euclid(zp) as usize;
+            let tg = n.rem_euclid(zg) as usize;
+            let fault = self.fault_of(tp, tg);
+            if fault.is_some_and(|f| f.all_removed) {
+                continue;
+            }
+            let u0 = base - n as f64;
+            let (ep, eg): (&[[f64; 2]], &[[f64; 2]]) = if self.err_p.is_empty() {
+                (&[], &[])
+            } else {
+                let per = self.last;
+                (
+                    &self.err_p[tp * per..(tp + 1) * per],
+                    &self.err_g[tg * per..(tg + 1) * per],
+                )
+            };
+            let err_at = |u: f64| -> f64 {
+                let x = u.clamp(0.0, self.eps_alpha) * self.inv_du;
+                let i = (x as usize).min(self.last - 1);
+                let fr = x - i as f64;
+                match (ep.get(i), eg.get(i)) {
+                    (Some([a, da]), Some([b, db])) => a + b + fr * (da + db),
+                    _ => 0.0,
+                }
+            };
+            // The slices whose roll position may be off the path: near either end, or all of
+            // them for a damaged tooth.
+            let j_of = |u: f64| (u0 - u) * if step > 0.0 { self.inv_lag_step } else { 0.0 };
+            let ranges: [(usize, usize); 2] = if fault.is_some() || step <= 0.0 {
+                [(0, ns), (0, 0)]
+            } else {
+                let clamp = |x: f64| (x.max(0.0) as usize).min(ns);
+                let start = (
+                    clamp(fceil(j_of(half))),
+                    clamp(ffloor(j_of(op.reach.0)) + 1.0),
+                );
+                let end = (
+                    clamp(fceil(j_of(op.reach.1))),
+                    clamp(ffloor(j_of(self.eps_alpha - half)) + 1.0),
+                );
+                [start, end]
+            };
+            for (ja, jb) in ranges {
+                for j in ja..jb {
+                    let u = u0 - j as f64 * step;
+                    // Share of the slice on the path (its entry weight, as for the contacts).
+                    let on = if step > 0.0 {
+                        let a = (u * self.inv_lag_step + 0.5)
+                            .min((self.eps_alpha - u) * self.inv_lag_step + 0.5)
+                            .clamp(0.0, 1.0);
+                        a * a * (3.0 - 2.0 * a)
+                    } else if (0.0..=self.eps_alpha).contains(&u) {
+                        1.0
+                    } else {
+                        0.0
+                    };
+                    let (cs, ce, on) = match fault {
+                        None => (op.intact[0], op.intact[1], on),
+                        Some(fl) => {
+                            let dec = |v: &[u32]| {
+                                v.get(j).and_then(|&i| i.checked_sub(1)).map(|i| i as usize)
+                            };
+                            let present = fl.present(j, u.clamp(0.0, self.eps_alpha));
+                            (
+                                dec(&fl.corner_start),
+                                dec(&fl.corner_end),
+                                if present { on } else { 0.0 },
+                            )
+                        }
+                    };
+                    let off_share = 1.0 - on;
+                    if off_share <= 0.0 {
+                        continue;
+                    }
+                    let z = self.z_m[j];
+                    for ci in [cs, ce].into_iter().flatten() {
+                        let c = &op.corners[ci];
+                        // Beyond the corner (the ramp of an intact end counts as at it).
+                        let (du, inside) = if c.start {
+                            let tol = if c.u <= 0.0 { half } else { 0.0 };
+                            (c.u - u, u < c.u + tol)
+                        } else {
+                            let tol = if c.u >= self.eps_alpha { half } else { 0.0 };
+                            (u - c.u, u > c.u - tol)
+                        };
+                        if !inside {
+                            continue;
+                        }
+                        let Some(g) = c.table.at(du) else {
+                            continue;
+                        };
+                        let e = if per_slice {
+                            err_at(c.u) + self.crown(z)
+                        } else {
+                            e_mean + c.relief
+                        };
+                        out.push(SliceContact {
+                            stiffness_n_per_m: c.k * off_share,
+                            z_m: z,
+                            error_m: g + e,
+                            off_path: true,
+                        });
+                    }
+                }
+            }
+        }
+    }
+
+    /// The quasi-static loaded transmission error at `s`: the mesh deflection δ along the line
+    /// of action (no tilt) at which the slices in contact, off-path candidates included,
+    /// carry the normal load `load_n`: Σ k_j max(δ − e_j, 0) = W, m (solved exactly on the
+    /// piecewise-linear force; NaN with nothing that can touch).
+    pub fn loaded_transmission_error_m(&self, s: f64, load_n: f64) -> f64 {
+        let mut c = Vec::new();
+        self.contacts(s, &mut c);
+        let mut pts: Vec<(f64, f64)> = c
+            .iter()
+            .filter(|c| c.stiffness_n_per_m > 0.0)
+            .map(|c| (c.error_m, c.stiffness_n_per_m))
+            .collect();
+        if pts.is_empty() {
+            return f64::NAN;
+        }
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // Walk the breakpoints: between e_i and e_{i+1} the force is K_i (δ − ē_i).
+        let (mut k, mut ke) = (0.0, 0.0);
+        for (i, &(e, kk)) in pts.iter().enumerate() {
+            k += kk;
+            ke += kk * e;
+            let delta = (load_n.max(0.0) + ke) / k;
+            if pts.get(i + 1).is_none_or(|&(next, _)| delta <= next) {
+                return delta;
+            }
+        }
+        f64::NAN
+    }
+
     /// Every slice in contact at `s` with its own profile-error separation (before the
     /// [`ErrorCoupling`] is applied).
     pub fn contacts_per_slice(&self, s: f64, out: &mut Vec<SliceContact>) {
@@ -1236,6 +1571,7 @@ impl TabulatedMesh {
                         stiffness_n_per_m: self.k_at(i, fr) * self.entry_fraction(p, j),
                         z_m: self.z_m[j],
                         error_m: p.error(i, fr),
+                        off_path: false,
                     }
                 };
                 let (ja, jb) = self.fast_range(p);
@@ -1250,6 +1586,7 @@ impl TabulatedMesh {
                                 stiffness_n_per_m: a + fr * b,
                                 z_m: self.z_m[j],
                                 error_m: 0.0,
+                                off_path: false,
                             }
                         }));
                     } else {
@@ -1262,6 +1599,7 @@ impl TabulatedMesh {
                                 stiffness_n_per_m: a + fr * b,
                                 z_m: self.z_m[j],
                                 error_m: e1 + e2 + fr * (d1 + d2),
+                                off_path: false,
                             }
                         }));
                     }
@@ -1276,6 +1614,7 @@ impl TabulatedMesh {
                             stiffness_n_per_m: self.k_at(i, fr) * self.entry_fraction(p, j),
                             z_m: self.z_m[j],
                             error_m: p.error(i, fr),
+                            off_path: false,
                         });
                     }
                 }

@@ -46,6 +46,8 @@ pub enum ErrorCoupling {
 /// | `seed` | 1 | seed of the profile and pitch errors |
 /// | `model` | `"pem"` | `"pem"` or `"iso6336"` |
 /// | `error_coupling` | `"equivalent"` | `"equivalent"` (stiffness-weighted mean) or `"per_slice"` |
+/// | `off_path_contact` | true | tip-corner contact before A / after E / on shortened teeth ([`crate::offpath`]) |
+/// | `off_path_max_separation_um` | 40 | 0.1 ..= 1000: candidates up to this no-load separation |
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StiffnessParams {
@@ -71,6 +73,13 @@ pub struct StiffnessParams {
     pub model: SliceModelKind,
     /// How profile errors enter the mesh.
     pub error_coupling: ErrorCoupling,
+    /// Contact off the theoretical path: each slice may carry load at a tip corner before the
+    /// start and after the end of the path (and before the start of a shortened tooth) wherever
+    /// the deflection closes the no-load separation there ([`crate::offpath`]).
+    pub off_path_contact: bool,
+    /// Off-path candidates are listed up to this no-load separation, µm (a deflection larger
+    /// than it would be needed to close a farther one).
+    pub off_path_max_separation_um: f64,
 }
 
 impl Default for StiffnessParams {
@@ -87,6 +96,8 @@ impl Default for StiffnessParams {
             seed: 1,
             model: SliceModelKind::Pem,
             error_coupling: ErrorCoupling::Equivalent,
+            off_path_contact: true,
+            off_path_max_separation_um: 40.0,
         }
     }
 }
@@ -132,6 +143,13 @@ impl StiffnessParams {
                 format!("must be in 2..=10000, got {}", self.mask_height_cells),
             ));
         }
+        let g = self.off_path_max_separation_um;
+        if !(g.is_finite() && (0.1..=1000.0).contains(&g)) {
+            p.push(Problem::new(
+                "off_path_max_separation_um",
+                format!("must be in 0.1..=1000, got {g}"),
+            ));
+        }
         if let Some(g) = self.pitch_grade {
             if !(1..=12).contains(&g) {
                 p.push(Problem::new(
@@ -166,6 +184,7 @@ mod tests {
             path_points: 2,
             mask_height_cells: 1,
             pitch_grade: Some(0),
+            off_path_max_separation_um: f64::NAN,
             ..StiffnessParams::default()
         };
         match p.validate() {
@@ -179,6 +198,7 @@ mod tests {
                         "slices",
                         "path_points",
                         "mask_height_cells",
+                        "off_path_max_separation_um",
                         "pitch_grade"
                     ]
                 );
