@@ -26,7 +26,7 @@ use plot::{Panel, Series};
 fn lte_figure(out: &Path) -> anyhow::Result<()> {
     let pair = GearPairParams::paper_rig().check()?;
     let cat = FaultCatalogue::embedded()?;
-    let w = 15.0 / pair.pinion().base_radius_m;
+    let w = 15.0 / pair.gear().base_radius_m;
     let mut series = Vec::new();
     for (i, state) in ["healthy", "BT6", "MT"].iter().enumerate() {
         for off in [false, true] {
@@ -44,6 +44,9 @@ fn lte_figure(out: &Path) -> anyhow::Result<()> {
                 })
                 .filter(|(_, y)| y.is_finite())
                 .unzip();
+            let mx = y.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let mn = y.iter().copied().fold(f64::INFINITY, f64::min);
+            println!("LTE {state:8} off_path {off:5}: {mn:.3} … {mx:.3} µm");
             let label = format!(
                 "{state}, {}",
                 if off { "off-path contact" } else { "path only" }
@@ -58,7 +61,7 @@ fn lte_figure(out: &Path) -> anyhow::Result<()> {
     plot::draw(
         &out.join("off_path_lte.png"),
         &[Panel {
-            title: "Loaded static transmission error, paper rig, ideal profiles, 15 N·m".into(),
+            title: "Loaded static transmission error, paper rig, ideal profiles, 15 N·m brake torque".into(),
             x_label: "mesh position s (cycles; the damaged gear tooth is pair 0)".into(),
             y_label: "mesh deflection δ (µm)".into(),
             series,

@@ -5,7 +5,8 @@
 //! factor is simulated seconds (1 s recorded + 0.25 s transient) per wall second:
 //! 1.25 / median. `..._all` has every model addition on: pitch deviations (default), tip relief
 //! and crowning on both wheels, and the transmission path to a casing sensor with two modes,
-//! shaft and bearing tones and broadband noise.
+//! shaft and bearing tones and broadband noise. `..._MT_path_only` / `..._MT_off_path`: the missing
+//! tooth at 30 rps without and with the tip-corner contact off the path of contact.
 
 #![allow(clippy::expect_used)]
 
@@ -82,6 +83,23 @@ fn bench(c: &mut Criterion) {
     g.bench_function("paper_helical_1s_45rps_BT3_all", |b| {
         b.iter(|| simulate(&model, &mesh, &all, &RunInfo::default()).expect("simulate"))
     });
+    // Contact off the path of contact (tip corners) on and off, MT at 30 rps (where the next
+    // tooth after the gap engages early).
+    for off_path in [false, true] {
+        let sp = StiffnessParams {
+            off_path_contact: off_path,
+            ..stiffness.clone()
+        };
+        let mesh = TabulatedMesh::new(&pair, &sp, cat.get("MT").expect("MT")).expect("mesh");
+        let at30 = SimulationParams {
+            speed_rps: 30.0,
+            ..sim.clone()
+        };
+        let tag = if off_path { "off_path" } else { "path_only" };
+        g.bench_function(format!("paper_helical_1s_30rps_MT_{tag}"), |b| {
+            b.iter(|| simulate(&model, &mesh, &at30, &RunInfo::default()).expect("simulate"))
+        });
+    }
     g.finish();
 }
 

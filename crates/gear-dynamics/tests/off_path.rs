@@ -23,7 +23,10 @@ fn modal_integrator_agrees_with_tsit45_when_tip_corners_carry_load() {
     let pair = GearPairParams::paper_rig().check().unwrap();
     let geom = PairGeometry::from_pair(&pair).unwrap();
     let cat = FaultCatalogue::embedded().unwrap();
-    let sp = StiffnessParams::default();
+    let sp = StiffnessParams {
+        off_path_contact: true,
+        ..StiffnessParams::default()
+    };
     let healthy = TabulatedMesh::new(&pair, &sp, cat.get("healthy").unwrap()).unwrap();
     let model = Model::new(&DynamicsParams::default(), geom, &healthy).unwrap();
     let mt = TabulatedMesh::new(&pair, &sp, cat.get("MT").unwrap()).unwrap();

@@ -46,7 +46,7 @@ pub enum ErrorCoupling {
 /// | `seed` | 1 | seed of the profile and pitch errors |
 /// | `model` | `"pem"` | `"pem"` or `"iso6336"` |
 /// | `error_coupling` | `"equivalent"` | `"equivalent"` (stiffness-weighted mean) or `"per_slice"` |
-/// | `off_path_contact` | true | tip-corner contact before A / after E / on shortened teeth ([`crate::offpath`]) |
+/// | `off_path_contact` | false | tip-corner contact before A / after E / on shortened teeth ([`crate::offpath`]) |
 /// | `off_path_max_separation_um` | 40 | 0.1 ..= 1000: candidates up to this no-load separation |
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -75,7 +75,8 @@ pub struct StiffnessParams {
     pub error_coupling: ErrorCoupling,
     /// Contact off the theoretical path: each slice may carry load at a tip corner before the
     /// start and after the end of the path (and before the start of a shortened tooth) wherever
-    /// the deflection closes the no-load separation there ([`crate::offpath`]).
+    /// the deflection closes the no-load separation there ([`crate::offpath`]). Off by default:
+    /// it costs more than the 30 % of simulation time the model allows a default (docs/model.md).
     pub off_path_contact: bool,
     /// Off-path candidates are listed up to this no-load separation, µm (a deflection larger
     /// than it would be needed to close a farther one).
@@ -96,7 +97,7 @@ impl Default for StiffnessParams {
             seed: 1,
             model: SliceModelKind::Pem,
             error_coupling: ErrorCoupling::Equivalent,
-            off_path_contact: true,
+            off_path_contact: false,
             off_path_max_separation_um: 40.0,
         }
     }

@@ -76,6 +76,14 @@ fn gear_corner_reference(pair: &GearPair, r_t: f64, l: f64) -> f64 {
     0.5 * (lo + hi) - l
 }
 
+/// `params` with the off-path contact on (it is off by default).
+fn on(params: StiffnessParams) -> StiffnessParams {
+    StiffnessParams {
+        off_path_contact: true,
+        ..params
+    }
+}
+
 fn spur() -> GearPair {
     common::config_pair("spur-18-35.toml")
 }
@@ -216,7 +224,7 @@ fn zero_load_closes_no_off_path_contact() {
     // force, healthy or damaged, with or without profile and pitch errors.
     let cat = FaultCatalogue::embedded().unwrap();
     let pair = GearPairParams::paper_rig().check().unwrap();
-    for params in [common::ideal(), StiffnessParams::default()] {
+    for params in [on(common::ideal()), on(StiffnessParams::default())] {
         for state in ["healthy", "BT6", "MT"] {
             let mesh = TabulatedMesh::new(&pair, &params, cat.get(state).unwrap()).unwrap();
             for i in 0..700 {
@@ -239,8 +247,9 @@ fn healthy_pair_without_modifications_barely_uses_the_extension() {
     // few slice lags of A or E.
     let pair = GearPairParams::paper_rig().check().unwrap();
     let cat = FaultCatalogue::embedded().unwrap();
-    let mesh = TabulatedMesh::new(&pair, &common::ideal(), cat.get("healthy").unwrap()).unwrap();
-    let w = 15.0 / pair.pinion().base_radius_m;
+    let mesh =
+        TabulatedMesh::new(&pair, &on(common::ideal()), cat.get("healthy").unwrap()).unwrap();
+    let w = 15.0 / pair.gear().base_radius_m; // the rig's 15 N·m brake torque
     let (mut off, mut total) = (0.0, 0.0);
     for i in 0..400 {
         let (o, t) = off_path_share(&mesh, i as f64 / 400.0, w);
@@ -268,7 +277,7 @@ fn tip_relief_adds_exactly_its_amount_to_the_corner_separation() {
     let plain = GearPairParams::paper_rig();
     let plain_mesh = TabulatedMesh::new(
         &plain.clone().check().unwrap(),
-        &common::ideal(),
+        &on(common::ideal()),
         cat.get("healthy").unwrap(),
     )
     .unwrap();
@@ -280,7 +289,7 @@ fn tip_relief_adds_exactly_its_amount_to_the_corner_separation() {
         .unwrap();
         let mesh = TabulatedMesh::new(
             &p.check().unwrap(),
-            &common::ideal(),
+            &on(common::ideal()),
             cat.get("healthy").unwrap(),
         )
         .unwrap();
@@ -301,8 +310,12 @@ fn moments_exclude_the_candidates_and_contacts_flag_them() {
     // `moments_and_off_path` returns exactly the flagged contacts of `contacts`.
     let pair = GearPairParams::paper_rig().check().unwrap();
     let cat = FaultCatalogue::embedded().unwrap();
-    let mesh =
-        TabulatedMesh::new(&pair, &StiffnessParams::default(), cat.get("BT6").unwrap()).unwrap();
+    let mesh = TabulatedMesh::new(
+        &pair,
+        &on(StiffnessParams::default()),
+        cat.get("BT6").unwrap(),
+    )
+    .unwrap();
     let (mut c, mut off) = (Vec::new(), Vec::new());
     let mut seen = 0;
     for i in 0..300 {
