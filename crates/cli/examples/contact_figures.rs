@@ -61,7 +61,9 @@ fn lte_figure(out: &Path) -> anyhow::Result<()> {
     plot::draw(
         &out.join("off_path_lte.png"),
         &[Panel {
-            title: "Loaded static transmission error, paper rig, ideal profiles, 15 N·m brake torque".into(),
+            title:
+                "Loaded static transmission error, paper rig, ideal profiles, 15 N·m brake torque"
+                    .into(),
             x_label: "mesh position s (cycles; the damaged gear tooth is pair 0)".into(),
             y_label: "mesh deflection δ (µm)".into(),
             series,
