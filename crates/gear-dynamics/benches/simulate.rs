@@ -5,11 +5,13 @@
 //! factor is simulated seconds (1 s recorded + 0.25 s transient) per wall second:
 //! 1.25 / median. `..._all` has every model addition on: pitch deviations (default), tip relief
 //! and crowning on both wheels, and the transmission path to a casing sensor with two modes,
-//! shaft and bearing tones and broadband noise.
+//! shaft and bearing tones and broadband noise. `..._ml_dataset` has the settings of
+//! `configs/ml-dataset.toml` (0.3 % speed fluctuation, 20 dB SNR).
 
 #![allow(clippy::expect_used)]
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::measurement::{Measurement, ValueFormatter};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use gear_dynamics::{
     DynamicsParams, Model, PairGeometry, PathMode, RunInfo, Shaft, ShaftTone, SimulationParams,
     TransmissionParams, simulate,
@@ -41,6 +43,17 @@ fn bench(c: &mut Criterion) {
             b.iter(|| simulate(&model, &mesh, &sim, &RunInfo::default()).expect("simulate"))
         });
     }
+    // The ml-dataset campaign's settings (configs/ml-dataset.toml): 0.3 % speed fluctuation
+    // (the motor profile evaluated at every step) and 20 dB SNR.
+    let ml = SimulationParams {
+        speed_fluctuation_percent: 0.3,
+        snr_db: Some(20.0),
+        ..sim.clone()
+    };
+    let bt3 = TabulatedMesh::new(&pair, &stiffness, cat.get("BT3").expect("BT3")).expect("mesh");
+    g.bench_function("paper_helical_1s_45rps_BT3_ml_dataset", |b| {
+        b.iter(|| simulate(&model, &bt3, &ml, &RunInfo::default()).expect("simulate"))
+    });
     // Everything on.
     let mut modified = GearPairParams::paper_rig();
     for (m, start_deg) in [
@@ -85,5 +98,109 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
+/// CPU time of the benchmark thread (Linux `/proc/thread-self/stat`, utime + stime, in clock
+/// ticks of 10 ms): on a machine shared with other jobs the wall time measures the load as
+/// much as the code, the thread's CPU time does not. Reported in ms; each sample runs ≥ 2 s,
+/// so the tick is ≤ 0.5 % of a sample.
+struct ThreadCpu;
+
+fn thread_cpu_ns() -> u64 {
+    let stat = std::fs::read_to_string("/proc/thread-self/stat").unwrap_or_default();
+    let rest = stat.rsplit_once(") ").map_or("", |(_, r)| r);
+    let f: Vec<u64> = rest
+        .split_whitespace()
+        .map(|x| x.parse().unwrap_or(0))
+        .collect();
+    // Fields 14 and 15 of proc(5) (utime, stime); `rest` starts at field 3.
+    let ticks = f.get(11).copied().unwrap_or(0) + f.get(12).copied().unwrap_or(0);
+    ticks * 10_000_000
+}
+
+struct MsFormatter;
+
+impl ValueFormatter for MsFormatter {
+    fn scale_values(&self, _typical: f64, values: &mut [f64]) -> &'static str {
+        for v in values.iter_mut() {
+            *v /= 1e6;
+        }
+        "ms CPU"
+    }
+    fn scale_throughputs(
+        &self,
+        _typical: f64,
+        _throughput: &Throughput,
+        values: &mut [f64],
+    ) -> &'static str {
+        for v in values.iter_mut() {
+            *v /= 1e6;
+        }
+        "ms CPU"
+    }
+    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
+}
+
+impl Measurement for ThreadCpu {
+    type Intermediate = u64;
+    type Value = u64;
+    fn start(&self) -> u64 {
+        thread_cpu_ns()
+    }
+    fn end(&self, i: u64) -> u64 {
+        thread_cpu_ns().saturating_sub(i)
+    }
+    fn add(&self, a: &u64, b: &u64) -> u64 {
+        a + b
+    }
+    fn zero(&self) -> u64 {
+        0
+    }
+    fn to_f64(&self, v: &u64) -> f64 {
+        *v as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        &MsFormatter
+    }
+}
+
+/// `simulate_cpu`: the healthy and the ml-dataset records of [`bench`] in thread CPU time.
+fn bench_cpu(c: &mut Criterion<ThreadCpu>) {
+    let pair = GearPairParams::paper_rig().check().expect("paper rig");
+    let geom = PairGeometry::from_pair(&pair).expect("geometry");
+    let cat = FaultCatalogue::embedded().expect("catalogue");
+    let stiffness = StiffnessParams::default();
+    let healthy =
+        TabulatedMesh::new(&pair, &stiffness, cat.get("healthy").expect("healthy")).expect("mesh");
+    let model = Model::new(&DynamicsParams::default(), geom, &healthy).expect("model");
+    let sim = SimulationParams {
+        duration_s: 1.0,
+        speed_rps: 45.0,
+        ..SimulationParams::default()
+    };
+    let ml = SimulationParams {
+        speed_fluctuation_percent: 0.3,
+        snr_db: Some(20.0),
+        ..sim.clone()
+    };
+    let bt3 = TabulatedMesh::new(&pair, &stiffness, cat.get("BT3").expect("BT3")).expect("mesh");
+    let mut g = c.benchmark_group("simulate_cpu");
+    g.sample_size(10);
+    g.warm_up_time(std::time::Duration::from_millis(500));
+    g.measurement_time(std::time::Duration::from_secs(20));
+    g.bench_function("paper_helical_1s_45rps_healthy", |b| {
+        b.iter(|| simulate(&model, &healthy, &sim, &RunInfo::default()).expect("simulate"))
+    });
+    g.bench_function("paper_helical_1s_45rps_BT3_ml_dataset", |b| {
+        b.iter(|| simulate(&model, &bt3, &ml, &RunInfo::default()).expect("simulate"))
+    });
+    g.finish();
+}
+
 criterion_group!(benches, bench);
-criterion_main!(benches);
+criterion_group! {
+    name = cpu;
+    config = Criterion::default().with_measurement(ThreadCpu);
+    targets = bench_cpu
+}
+criterion_main!(benches, cpu);

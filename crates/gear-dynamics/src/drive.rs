@@ -20,28 +20,95 @@ pub struct MotorProfile {
 }
 
 /// (sin θ_k, cos θ_k) of each component's phase θ_k(t) = 2π f_k t + p_k at t_j = j·h.
-/// Between knots the angle-addition formulas with a short Taylor series of sin/cos(ω δ)
-/// (|ω δ| ≤ 2π f_max h ≤ 0.02, series to the 9th power: error below 1e-19) give the same
-/// values as the direct evaluation to rounding, without one libm call per component and
-/// evaluation.
+/// Between knots the angle-addition formulas with a short Taylor series of sin/cos(ω δ) give
+/// the same values as the direct evaluation to rounding, without one libm call per component
+/// and evaluation. The knots are [`FINE_PHASE`] apart in phase (series to x⁵ / x⁴, remainder
+/// below 1e-19 relative) while the table holds at most [`FINE_ENTRIES`] entries, else
+/// [`COARSE_PHASE`] (series to x⁹ / x¹⁰, remainder below 1e-19).
 #[derive(Debug, Clone, PartialEq)]
 struct PhaseTable {
     h: f64,
+    /// 1 / h.
+    inv_h: f64,
     n_knots: usize,
+    /// Knots [`FINE_PHASE`] apart (the short series) rather than [`COARSE_PHASE`].
+    fine: bool,
     /// Σ_k a_k cos p_k / ω_k (the angle's constant).
     c0: f64,
     /// Knot-major: `sc[j * k + c] = (sin θ_c(t_j), cos θ_c(t_j))`.
     sc: Vec<(f64, f64)>,
+    /// Per component: ω_c = 2π f_c, a_c, a_c / ω_c and a_c ω_c (no division at evaluation).
+    w: Vec<f64>,
+    a: Vec<f64>,
+    a_over_w: Vec<f64>,
+    a_w: Vec<f64>,
 }
 
+/// Largest phase step 2π f_max h between the knots of a fine table, rad.
+const FINE_PHASE: f64 = 2e-3;
+/// Largest phase step of a coarse table, rad.
+const COARSE_PHASE: f64 = 2e-2;
+/// Most (knot, component) entries of a fine table (16 MiB); a larger one is coarse.
+const FINE_ENTRIES: usize = 1 << 20;
+
 /// sin and cos of a small argument x (|x| ≤ 0.05) by their Taylor series to x⁹ / x¹⁰.
+/// The divisions by the factorial ratios are multiplications by their reciprocals (a
+/// division costs several multiplications; the two differ by rounding only).
 #[inline(always)]
 fn small_sin_cos(x: f64) -> (f64, f64) {
+    const R6: f64 = 1.0 / 6.0;
+    const R20: f64 = 1.0 / 20.0;
+    const R42: f64 = 1.0 / 42.0;
+    const R72: f64 = 1.0 / 72.0;
+    const R2: f64 = 0.5;
+    const R12: f64 = 1.0 / 12.0;
+    const R30: f64 = 1.0 / 30.0;
+    const R56: f64 = 1.0 / 56.0;
+    const R90: f64 = 1.0 / 90.0;
     let x2 = x * x;
-    let s = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0))));
-    let c = 1.0
-        - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0 * (1.0 - x2 / 90.0))));
+    let s = x * (1.0 - x2 * R6 * (1.0 - x2 * R20 * (1.0 - x2 * R42 * (1.0 - x2 * R72))));
+    let c =
+        1.0 - x2 * R2 * (1.0 - x2 * R12 * (1.0 - x2 * R30 * (1.0 - x2 * R56 * (1.0 - x2 * R90))));
     (s, c)
+}
+
+/// sin and cos of a tiny argument x (|x| ≤ [`FINE_PHASE`]) by their Taylor series to x⁵ / x⁴:
+/// the next terms, x⁷/5040 and x⁶/720, are below 1e-19 of sin x and cos x.
+#[inline(always)]
+fn tiny_sin_cos(x: f64) -> (f64, f64) {
+    const R6: f64 = 1.0 / 6.0;
+    const R20: f64 = 1.0 / 20.0;
+    const R12: f64 = 1.0 / 12.0;
+    let x2 = x * x;
+    let s = x * (1.0 - x2 * R6 * (1.0 - x2 * R20));
+    let c = 1.0 - x2 * 0.5 * (1.0 - x2 * R12);
+    (s, c)
+}
+
+impl PhaseTable {
+    /// The knot row below `t` and the offset δ = t − t_j (None outside the table). t · (1/h)
+    /// may round to the next knot at a boundary: δ is then a rounding below zero, well inside
+    /// the series' range.
+    #[inline(always)]
+    fn locate(&self, t: f64) -> Option<(&[(f64, f64)], f64)> {
+        let x = t * self.inv_h;
+        if !(x >= 0.0 && x < (self.n_knots - 1) as f64) {
+            return None;
+        }
+        let j = x as usize;
+        let k = self.w.len();
+        Some((&self.sc[j * k..(j + 1) * k], t - j as f64 * self.h))
+    }
+
+    /// sin and cos of ω δ.
+    #[inline(always)]
+    fn rotation(&self, w: f64, delta: f64) -> (f64, f64) {
+        if self.fine {
+            tiny_sin_cos(w * delta)
+        } else {
+            small_sin_cos(w * delta)
+        }
+    }
 }
 
 impl MotorProfile {
@@ -62,13 +129,21 @@ impl MotorProfile {
         if self.components.is_empty() || !(t_end.is_finite() && t_end > 0.0) || f_max <= 0.0 {
             return self;
         }
-        // |ω δ| ≤ 2π f_max h ≤ 0.02.
-        let h = 0.02 / (TAU * f_max);
-        let n_knots = (t_end / h).ceil() as usize + 2;
+        let k = self.components.len();
+        let knots = |phase: f64| {
+            // |ω δ| ≤ 2π f_max h ≤ phase.
+            let h = phase / (TAU * f_max);
+            (h, (t_end / h).ceil() as usize + 2)
+        };
+        let (mut h, mut n_knots) = knots(FINE_PHASE);
+        let fine = n_knots.saturating_mul(k) <= FINE_ENTRIES;
+        if !fine {
+            (h, n_knots) = knots(COARSE_PHASE);
+        }
         if n_knots > 10_000_000 {
             return self;
         }
-        let mut sc = Vec::with_capacity(n_knots * self.components.len());
+        let mut sc = Vec::with_capacity(n_knots * k);
         for j in 0..n_knots {
             let t = j as f64 * h;
             for &(_, f, p) in &self.components {
@@ -76,7 +151,22 @@ impl MotorProfile {
             }
         }
         let c0 = self.angle_constant();
-        self.table = Some(PhaseTable { h, n_knots, c0, sc });
+        let w: Vec<f64> = self.components.iter().map(|c| TAU * c.1).collect();
+        let a: Vec<f64> = self.components.iter().map(|c| c.0).collect();
+        let a_over_w = a.iter().zip(&w).map(|(a, w)| a / w).collect();
+        let a_w = a.iter().zip(&w).map(|(a, w)| a * w).collect();
+        self.table = Some(PhaseTable {
+            h,
+            inv_h: 1.0 / h,
+            n_knots,
+            fine,
+            c0,
+            sc,
+            w,
+            a,
+            a_over_w,
+            a_w,
+        });
         self
     }
 
@@ -85,24 +175,24 @@ impl MotorProfile {
     #[inline]
     fn sums(&self, t: f64) -> (f64, f64, f64) {
         let (mut s_sin, mut s_cos_over_w, mut s_w_cos) = (0.0, 0.0, 0.0);
-        let k = self.components.len();
-        if let Some(tab) = &self.table {
-            let x = t / tab.h;
-            if x >= 0.0 && x < (tab.n_knots - 1) as f64 {
-                let j = x as usize;
-                let delta = t - j as f64 * tab.h;
-                let row = &tab.sc[j * k..(j + 1) * k];
-                for (&(a, f, _), &(sj, cj)) in self.components.iter().zip(row) {
-                    let w = TAU * f;
-                    let (sd, cd) = small_sin_cos(w * delta);
-                    let sin_t = sj * cd + cj * sd;
-                    let cos_t = cj * cd - sj * sd;
-                    s_sin += a * sin_t;
-                    s_cos_over_w += a * cos_t / w;
-                    s_w_cos += a * w * cos_t;
-                }
-                return (s_sin, s_cos_over_w, s_w_cos);
+        if let Some(tab) = &self.table
+            && let Some((row, delta)) = tab.locate(t)
+        {
+            let it = row
+                .iter()
+                .zip(&tab.w)
+                .zip(&tab.a)
+                .zip(&tab.a_over_w)
+                .zip(&tab.a_w);
+            for ((((&(sj, cj), &w), &a), &aow), &aw) in it {
+                let (sd, cd) = tab.rotation(w, delta);
+                let sin_t = sj * cd + cj * sd;
+                let cos_t = cj * cd - sj * sd;
+                s_sin += a * sin_t;
+                s_cos_over_w += aow * cos_t;
+                s_w_cos += aw * cos_t;
             }
+            return (s_sin, s_cos_over_w, s_w_cos);
         }
         for &(a, f, p) in &self.components {
             let w = TAU * f;
@@ -112,6 +202,28 @@ impl MotorProfile {
             s_w_cos += a * w * cos_t;
         }
         (s_sin, s_cos_over_w, s_w_cos)
+    }
+
+    /// The second and third of [`Self::sums`] (the cosine terms of the angle and the
+    /// acceleration), the same operations in the same order, so bit for bit the same values,
+    /// without the sine terms.
+    #[inline]
+    fn cos_sums(&self, t: f64) -> (f64, f64) {
+        if let Some(tab) = &self.table
+            && let Some((row, delta)) = tab.locate(t)
+        {
+            let (mut s_cos_over_w, mut s_w_cos) = (0.0, 0.0);
+            let it = row.iter().zip(&tab.w).zip(&tab.a_over_w).zip(&tab.a_w);
+            for (((&(sj, cj), &w), &aow), &aw) in it {
+                let (sd, cd) = tab.rotation(w, delta);
+                let cos_t = cj * cd - sj * sd;
+                s_cos_over_w += aow * cos_t;
+                s_w_cos += aw * cos_t;
+            }
+            return (s_cos_over_w, s_w_cos);
+        }
+        let (_, c, w) = self.sums(t);
+        (c, w)
     }
 
     /// Speed `speed_rps` with a random fluctuation of RMS `percent` % below `bandwidth_hz`.
@@ -154,6 +266,20 @@ impl MotorProfile {
             .iter()
             .map(|&(a, f, p)| a * p.cos() / (TAU * f))
             .sum()
+    }
+
+    /// Motor angle (rad) and angular acceleration (rad/s²) at `t` from one evaluation of the
+    /// profile: the values of [`Self::angle`] and [`Self::acceleration`], bit for bit.
+    pub fn angle_and_acceleration(&self, t: f64) -> (f64, f64) {
+        if self.components.is_empty() {
+            return (self.omega0 * t, 0.0);
+        }
+        let (cos_over_w, w_cos) = self.cos_sums(t);
+        let c0 = match &self.table {
+            Some(tab) => tab.c0,
+            None => self.angle_constant(),
+        };
+        (self.omega0 * (t + c0 - cos_over_w), self.omega0 * w_cos)
     }
 
     /// Motor speed at `t`, rad/s.
@@ -212,6 +338,31 @@ mod tests {
             assert!((tab.angle(t) - m.angle(t)).abs() <= 1e-12 * m.angle(t).abs().max(1.0));
             assert!((tab.speed(t) - m.speed(t)).abs() <= 1e-13 * m.omega0);
             assert!((tab.acceleration(t) - m.acceleration(t)).abs() <= 1e-12 * m.omega0);
+        }
+        // The combined evaluation the integrator uses is the pair of single ones, bit for bit
+        // (the same operations in the same order), inside and past the table.
+        for i in 0..4000 {
+            let t = i as f64 * 1.3e-3;
+            assert_eq!(
+                tab.angle_and_acceleration(t),
+                (tab.angle(t), tab.acceleration(t))
+            );
+        }
+        // A fast fluctuation makes a coarse table (more than FINE_ENTRIES fine knots): still
+        // the direct evaluation to rounding.
+        let fast = MotorProfile::fluctuating(45.0, 0.3, 400.0, 3);
+        let fast_tab = fast.clone().tabulated(1.0);
+        assert!(fast_tab.table.as_ref().is_some_and(|t| !t.fine));
+        assert!(tab.table.as_ref().is_some_and(|t| t.fine));
+        for i in 0..4000 {
+            let t = i as f64 * 2.3e-4;
+            assert!(
+                (fast_tab.angle(t) - fast.angle(t)).abs() <= 1e-12 * fast.angle(t).abs().max(1.0)
+            );
+            assert!(
+                (fast_tab.acceleration(t) - fast.acceleration(t)).abs()
+                    <= 1e-12 * fast.omega0 * 400.0
+            );
         }
         // Past the table: the direct evaluation.
         assert_eq!(tab.speed(5.0), m.speed(5.0));

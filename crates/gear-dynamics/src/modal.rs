@@ -602,7 +602,7 @@ pub fn run(
     let mut s_a = rhs.mesh_position(0.0);
     while step_no < total_steps {
         let t1 = (step_no + 1) as f64 * h;
-        let s_b = rhs.mesh_position(t1);
+        let (s_b, a_b) = rhs.mesh_position_and_acceleration(t1);
         let mut ta = t;
         let mut cut_here = false;
         if sim.stop_at_discontinuities {
@@ -616,7 +616,8 @@ pub fn run(
                     continue;
                 }
                 let co = Coeffs::new(&sv.basis, tc - ta, 1);
-                let (d_c, _, _) = step(&mut sv, &co, &mut st, &hist, sc - 1e-10, tc)?;
+                let a_c = rhs.motor.acceleration(tc);
+                let (d_c, _, _) = step(&mut sv, &co, &mut st, &hist, sc - 1e-10, tc, a_c)?;
                 stats.steps += 1;
                 stats.discontinuity_stops += 1;
                 at = sv.mesh_at(sc + 1e-10, d_c);
@@ -632,7 +633,7 @@ pub fn run(
         } else {
             &uniform[hist.len.clamp(1, order) - 1]
         };
-        let (_, a_new, p_new) = step(&mut sv, co, &mut st, &hist, s_b, t1)?;
+        let (_, a_new, p_new) = step(&mut sv, co, &mut st, &hist, s_b, t1, a_b)?;
         at = a_new;
         hist.push(p_new, !cut_here);
         stats.steps += 1;
@@ -664,8 +665,9 @@ pub fn run(
     Ok(stats)
 }
 
-/// One step to time `tb` (mesh position `s_b`) with coefficients `co`: updates the state and
-/// returns the new deflections, the mesh there and the new node's modal forces.
+/// One step to time `tb` (mesh position `s_b`, motor acceleration `a_new`) with coefficients
+/// `co`: updates the state and returns the new deflections, the mesh there and the new node's
+/// modal forces.
 fn step(
     sv: &mut Solver<'_, '_>,
     co: &Coeffs,
@@ -673,9 +675,9 @@ fn step(
     hist: &History,
     s_b: f64,
     tb: f64,
+    a_new: f64,
 ) -> Result<([f64; 2], MeshAt, [f64; N])> {
     let b = &sv.basis;
-    let a_new = sv.rhs.motor.acceleration(tb);
     // Predicted state without the new node's mesh departure (but with its drive term).
     let mut pp = [0.0; N];
     let mut pv = [0.0; N];

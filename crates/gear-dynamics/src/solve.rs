@@ -107,6 +107,14 @@ impl<'a> Rhs<'a> {
         self.zp_over_tau * self.motor.angle(t)
     }
 
+    /// Nominal mesh position (mesh cycles) and motor angular acceleration (rad/s²) at `t` from
+    /// one evaluation of the motor profile: [`Self::mesh_position`] and
+    /// [`MotorProfile::acceleration`] bit for bit.
+    pub fn mesh_position_and_acceleration(&self, t: f64) -> (f64, f64) {
+        let (angle, acc) = self.motor.angle_and_acceleration(t);
+        (self.zp_over_tau * angle, acc)
+    }
+
     /// Time at which the nominal mesh position reaches `s`.
     pub fn time_of_mesh_position(&self, s: f64) -> f64 {
         self.motor.time_of_angle(s / self.zp_over_tau)

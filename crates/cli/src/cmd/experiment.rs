@@ -183,7 +183,7 @@ fn append_log(
         "campaign_hash": stored.hash,
         "seed": stored.config.campaign.seed,
         "shard": shard,
-        "threads": rayon::current_num_threads(),
+        "threads": o.threads,
         "computed": o.computed,
         "reused": o.reused,
         "recomputed_corrupt": o.recomputed_corrupt.len(),

@@ -67,6 +67,8 @@ pub struct RunOutcome {
     pub missing: usize,
     /// Wall time, s.
     pub wall_s: f64,
+    /// Worker threads the cases were computed on ([`worker_threads`]).
+    pub threads: usize,
 }
 
 impl RunOutcome {
@@ -84,6 +86,18 @@ pub fn case_failure(key: &str, e: &dyn std::fmt::Display) -> String {
         Some(rest) if rest.starts_with(": ") || rest.is_empty() => msg,
         _ => format!("{key}: {msg}"),
     }
+}
+
+/// Worker threads of a run: `RAYON_NUM_THREADS` when set (rayon's own rule, as for every
+/// other parallel step), else two per available core. A case ends with several synced writes
+/// (its `.sa.npy` and `.json`, and with `keep_records` five record arrays), each of which
+/// blocks its thread in `fsync` for milliseconds without using the CPU; with one thread per
+/// core the cores idle meanwhile, with two the other thread of the core computes.
+pub fn worker_threads() -> usize {
+    if std::env::var_os("RAYON_NUM_THREADS").is_some() {
+        return rayon::current_num_threads();
+    }
+    std::thread::available_parallelism().map_or(1, |n| n.get()) * 2
 }
 
 /// Builds the scenario of every variant (meshes and models once per variant; faulty meshes
@@ -242,29 +256,42 @@ pub fn run(
     progress.start(todo.len());
     let computed = AtomicUsize::new(0);
     let failures: Mutex<Vec<String>> = Mutex::new(Vec::new());
-    todo.par_iter().for_each(|case| {
-        let keep = r.config.campaign.keep_records.then_some(out);
-        let res = compute_case(r, &scen, case, keep).and_then(|res| store::write(out, &res));
-        match res {
-            Ok(()) => {
-                computed.fetch_add(1, Ordering::Relaxed);
-            }
-            Err(e) => {
-                if let Ok(mut f) = failures.lock() {
-                    f.push(case_failure(&case.key(), &e));
+    let threads = worker_threads();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Store {
+            path: out.root().to_path_buf(),
+            message: format!("could not start {threads} worker threads: {e}"),
+        })?;
+    pool.install(|| {
+        todo.par_iter().for_each(|case| {
+            let keep = r.config.campaign.keep_records.then_some(out);
+            let res = compute_case(r, &scen, case, keep).and_then(|res| store::write(out, &res));
+            match res {
+                Ok(()) => {
+                    computed.fetch_add(1, Ordering::Relaxed);
+                }
+                Err(e) => {
+                    if let Ok(mut f) = failures.lock() {
+                        f.push(case_failure(&case.key(), &e));
+                    }
                 }
             }
-        }
-        progress.case_done(&case.key());
+            progress.case_done(&case.key());
+        })
     });
+    outcome.threads = threads;
     progress.finish();
     outcome.computed = computed.into_inner();
     outcome.failures = failures.into_inner().unwrap_or_default();
     outcome.failures.sort();
-    // The whole campaign (every shard): what is still missing?
+    // The whole campaign (every shard): what is still missing? This shard's cases were just
+    // verified or written; every case's completion marker (its JSON with the current hash) is
+    // enough here, the arrays are verified where they are used (resume, evaluation, merge).
     outcome.missing = plan
         .iter()
-        .filter(|c| !matches!(store::find(out.root(), c), Found::Current(_)))
+        .filter(|c| !store::is_marked_current(out.root(), c))
         .count();
     outcome.wall_s = started.elapsed().as_secs_f64();
     Ok(outcome)

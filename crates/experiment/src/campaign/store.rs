@@ -130,6 +130,26 @@ pub fn find(dir: &Path, case: &Case) -> Found {
     }
 }
 
+/// The completion marker of a case only: its `.json` exists, is a case file of this format and
+/// holds the case's current hash. Neither the arrays nor their checksum are read (that is
+/// [`find`]'s job when a case is reused or evaluated); this is enough to count what a campaign
+/// still misses after a run, without re-reading every case of every shard.
+pub fn is_marked_current(dir: &Path, case: &Case) -> bool {
+    /// The fields of a case file the marker needs (the rest is skipped unread).
+    #[derive(Deserialize)]
+    struct Marker {
+        format: String,
+        version: u32,
+        hash: String,
+    }
+    let json = dir.join("cases").join(format!("{}.json", case.key()));
+    let Ok(text) = std::fs::read_to_string(&json) else {
+        return false;
+    };
+    serde_json::from_str::<Marker>(&text)
+        .is_ok_and(|m| m.format == CASE_FORMAT && m.version == CASE_VERSION && m.hash == case.hash)
+}
+
 /// Reads one case result file and its SAs, verifying the arrays' checksum.
 pub fn read_file(json: &Path) -> Result<CaseResult> {
     let text = std::fs::read_to_string(json).map_err(|e| Error::io("reading", json, e))?;
