@@ -290,3 +290,75 @@ impl Drop for Lock {
         let _ = std::fs::remove_file(&self.path);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Reference: the marker's definition (the JSON exists, of this format and version, with
+    /// the case's hash) on constructed cases; the arrays are `find`'s business, not the
+    /// marker's.
+    #[test]
+    fn the_marker_reads_the_json_only() -> Result<()> {
+        let dir = std::env::temp_dir().join(format!("gearlab-marker-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let out = OutDir::create(&dir)?;
+        let case = Case {
+            index: 0,
+            variant: 0,
+            speed_rps: 45.0,
+            state: "BT3".into(),
+            record: 2,
+            seed: 9,
+            hash: "00ff".into(),
+        };
+        assert!(!is_marked_current(&dir, &case), "no JSON yet");
+        let result = CaseResult {
+            format: CASE_FORMAT.into(),
+            version: CASE_VERSION,
+            key: case.key(),
+            hash: case.hash.clone(),
+            variant: 0,
+            speed_rps: 45.0,
+            state: "BT3".into(),
+            record: 2,
+            seed: 9,
+            gms_mean_n_per_m: 4.4e8,
+            gear_speed_hz: 23.0,
+            revolutions: vec![2, 2],
+            samples_per_rev: 4,
+            pulse_problems: Vec::new(),
+            simulate_wall_s: 0.1,
+            realtime_factor: 10.0,
+            sa_checksum: String::new(),
+            record_files: Vec::new(),
+            gms_sa_n_per_m: Vec::new(),
+            sa: vec![vec![1.0, 2.0, 3.0, 4.0], vec![5.0, 6.0, 7.0, 8.0]],
+        };
+        write(&out, &result)?;
+        assert!(is_marked_current(&dir, &case));
+        let other = Case {
+            hash: "00fe".into(),
+            ..case.clone()
+        };
+        assert!(!is_marked_current(&dir, &other), "another config's hash");
+        // A flipped bit in the arrays: the marker still stands, `find` reports the damage.
+        let (json, npy) = rel_paths(&case.key());
+        let mut bytes = std::fs::read(dir.join(&npy)).map_err(|e| Error::io("reading", &npy, e))?;
+        if let Some(b) = bytes.last_mut() {
+            *b ^= 1;
+        }
+        std::fs::write(dir.join(&npy), &bytes).map_err(|e| Error::io("writing", &npy, e))?;
+        assert!(is_marked_current(&dir, &case));
+        assert!(matches!(find(&dir, &case), Found::Corrupt(_)));
+        // A JSON that is not a case file of this format.
+        std::fs::write(
+            dir.join(&json),
+            "{\"format\": \"other\", \"version\": 2, \"hash\": \"00ff\"}",
+        )
+        .map_err(|e| Error::io("writing", &json, e))?;
+        assert!(!is_marked_current(&dir, &case));
+        let _ = std::fs::remove_dir_all(&dir);
+        Ok(())
+    }
+}
