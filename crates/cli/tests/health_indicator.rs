@@ -288,12 +288,14 @@ fn manifest_fit_and_score_keep_conditions_apart_and_alarm_on_the_chipped_clips()
         }
         assert!(["healthy", "gear", "other"].contains(&l["kind"].as_str().unwrap()));
     }
-    // Each file against its own speed group: no warning.
-    assert_eq!(
-        v["warnings"].as_array().unwrap().len(),
-        0,
-        "{}",
-        v["warnings"]
+    // Each file against its own speed group: no speed warning. The one warning says that the
+    // third file is a training file (in-sample σ).
+    let w = v["warnings"].as_array().unwrap();
+    assert_eq!(w.len(), 1, "{w:?}");
+    let w = w[0].as_str().unwrap();
+    assert!(
+        w.contains("helical1_30hz_High_1_clip.zip") && w.contains("a training file"),
+        "{w}"
     );
     // The regression guard of the PHM09 study on the clips: the chipped clips alarm, the
     // training clip does not. (Twelve idler revolutions, six blocks of two: too short for the

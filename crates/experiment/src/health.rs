@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 
 pub use health_indicator::CalibrationMethod;
 
-use crate::error::{Error, Result, ResultExt};
+use crate::error::{Error, Problem, Result, ResultExt};
 
 /// How one shaft was analysed, so that new files are analysed the same way.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -83,7 +83,9 @@ impl Provenance {
 /// Loads a model set and its provenance.
 pub fn load_model(path: &Path) -> Result<(ModelSet, Provenance)> {
     let set = ModelSet::load(path)?;
-    let prov = Provenance::of(&set, &path.display().to_string())?;
+    let origin = path.display().to_string();
+    check_model(&set, &origin)?;
+    let prov = Provenance::of(&set, &origin)?;
     Ok((set, prov))
 }
 
@@ -412,6 +414,7 @@ pub fn fit_analysed(
     bandwidth_orders: Option<u32>,
     calibration: CalibrationMethod,
 ) -> Result<(ModelSet, Provenance)> {
+    check_bandwidth(analysed, bandwidth_orders)?;
     let mut bw = top_orders(analysed);
     if let Some(b) = bandwidth_orders {
         bw.values_mut().for_each(|v| *v = b);
@@ -522,15 +525,28 @@ impl Default for FitOptions {
     }
 }
 
+/// A fitted set, its provenance, and the warnings of the fit (the rig's, how files were read,
+/// a bandwidth above the measured content).
+#[derive(Debug, Clone)]
+pub struct Fitted {
+    /// The models (provenance included).
+    pub set: ModelSet,
+    /// The provenance.
+    pub provenance: Provenance,
+    /// Questionable but legal inputs, one line each.
+    pub warnings: Vec<String>,
+}
+
 /// Reads, analyses and fits healthy files, as `gearlab fit` does; `rig_path` is recorded in
-/// the provenance; `progress` is called before each file is analysed.
+/// the provenance; `progress` is called before each file is analysed. A file given twice is
+/// refused before any analysis (key `healthy`).
 pub fn fit_inputs(
     rig: &Rig,
     rig_path: &Path,
     inputs: &[Input],
     o: &FitOptions,
     mut progress: impl FnMut(&Input),
-) -> Result<(ModelSet, Provenance)> {
+) -> Result<Fitted> {
     if o.revs_per_block == 0 {
         return Err(Error::Input {
             key: "revs_per_block".into(),
@@ -543,8 +559,11 @@ pub fn fit_inputs(
             message: "none given".into(),
         });
     }
+    let paths: Vec<PathBuf> = inputs.iter().map(|i| i.path.clone()).collect();
+    check_distinct(&paths, "healthy")?;
     let shafts = shafts_of(rig, &o.shafts)?;
     let channel = channel_of(rig, o.channel.as_deref())?;
+    let mut warnings = rig_warnings(rig, &rig_path.display().to_string());
     let mut spr = BTreeMap::new();
     let mut analysed = Vec::with_capacity(inputs.len());
     for i in inputs {
@@ -558,7 +577,11 @@ pub fn fit_inputs(
             &mut spr,
         )?);
     }
-    fit_analysed(
+    for (i, a) in inputs.iter().zip(&analysed) {
+        warnings.extend(notes_of(&i.path, a));
+    }
+    warnings.extend(check_bandwidth(&analysed, o.bandwidth_orders)?);
+    let (set, provenance) = fit_analysed(
         rig,
         rig_path,
         &channel,
@@ -567,7 +590,26 @@ pub fn fit_inputs(
         &analysed,
         o.bandwidth_orders,
         o.calibration,
-    )
+    )?;
+    Ok(Fitted {
+        set,
+        provenance,
+        warnings,
+    })
+}
+
+/// How a file was read (its reader's notes), once per file, prefixed with the path.
+pub fn notes_of(path: &Path, analysed: &[(String, ShaftBlocks)]) -> Vec<String> {
+    let mut w: Vec<String> = Vec::new();
+    for (_, sb) in analysed {
+        for n in &sb.notes {
+            let line = format!("{}: {n}", path.display());
+            if !w.contains(&line) {
+                w.push(line);
+            }
+        }
+    }
+    w
 }
 
 /// Relative margin around the training speeds of a version-1 model (no conditions) within
@@ -622,15 +664,7 @@ pub struct Scored {
 impl Scored {
     /// The file's warnings: how it was read (once per file) and its speed warnings.
     pub fn warnings(&self) -> Vec<String> {
-        let mut w: Vec<String> = Vec::new();
-        for (_, sb) in &self.analysed {
-            for n in &sb.notes {
-                let line = format!("{}: {n}", self.input.path.display());
-                if !w.contains(&line) {
-                    w.push(line);
-                }
-            }
-        }
+        let mut w = notes_of(&self.input.path, &self.analysed);
         w.extend(self.diagnosis.warnings.iter().cloned());
         w
     }
@@ -671,6 +705,36 @@ pub fn score_file(
     let records = file_records(&input.label, &analysed, rig, &bw)?;
     let mut diagnosis =
         diagnose(set, &records).ctx(|| format!("scoring {}", input.path.display()))?;
+    for i in &diagnosis.indicators {
+        if !(i.indicator.sigma.is_finite() && i.block_sigmas.iter().all(|v| v.is_finite())) {
+            return Err(Error::Input {
+                key: format!(
+                    "{}: shaft {}{} {} HI",
+                    input.path.display(),
+                    i.indicator.shaft,
+                    i.indicator
+                        .teeth
+                        .map_or(String::new(), |z| format!(" gear z{z}")),
+                    i.indicator.hi
+                ),
+                message: "the σ is not finite: the model's reference cannot score this file \
+                          (check the model's means and spreads)"
+                    .into(),
+            });
+        }
+    }
+    let name = file_name(&input.path);
+    if let Some(t) = prov
+        .healthy_files
+        .iter()
+        .find(|t| file_name(Path::new(t)) == name)
+    {
+        diagnosis.warnings.push(format!(
+            "{}: a training file: the model was trained on a file of this name ({t}); its σ \
+             are in-sample, smaller than a new file's, and say nothing about detection",
+            input.path.display()
+        ));
+    }
     if set.labels().is_empty() {
         for (shaft, sb) in &analysed {
             let setup = prov.shafts.get(shaft).and_then(|s| s.training_speed_hz);
@@ -798,6 +862,193 @@ pub fn score_paths(
         .iter()
         .map(|i| score_file(set, prov, rig, i, None))
         .collect()
+}
+
+/// Largest magnitude of a model statistic (feature means and spreads, calibration means and
+/// spreads) that a fit of measured data can give, and its inverse the smallest spread. A
+/// statistic beyond it cannot come from a training set of float64 samples in SI units, and the
+/// z-score of a measured value against it overflows when squared (|z| > 1.3e154).
+pub const MODEL_STAT_LIMIT: f64 = 1e100;
+
+fn stat_problem(value: f64, spread: bool) -> Option<String> {
+    let lim = MODEL_STAT_LIMIT;
+    if !value.is_finite() {
+        return Some(format!("{value} is not finite"));
+    }
+    if spread && !(1.0 / lim..=lim).contains(&value) {
+        return Some(format!(
+            "{value:e} lies outside [{:e}, {lim:e}]: no measured training set gives it, and \
+             scoring against it overflows",
+            1.0 / lim
+        ));
+    }
+    if !spread && value.abs() > lim {
+        return Some(format!(
+            "{value:e} exceeds {lim:e} in magnitude: no measured training set gives it, and \
+             scoring against it overflows"
+        ));
+    }
+    None
+}
+
+/// Checks that every model of `set` can give finite HIs: each feature's training mean and
+/// spread, and the block and file calibrations, within [`MODEL_STAT_LIMIT`]. Every problem is
+/// listed with its model (index, gear, HI), field and feature.
+pub fn check_model(set: &ModelSet, origin: &str) -> Result<()> {
+    let mut problems = Vec::new();
+    for (k, m) in set.models.iter().enumerate() {
+        let who = format!(
+            "models[{k}] ({}/{}, {} HI)",
+            m.gear.shaft,
+            m.gear.gear,
+            m.hi.name()
+        );
+        for (field, values, spread) in [("mean", &m.mean, false), ("std", &m.std, true)] {
+            for (j, v) in values.iter().enumerate() {
+                if let Some(msg) = stat_problem(*v, spread) {
+                    let name = m.layout.names.get(j).map_or("?", String::as_str);
+                    problems.push(Problem::new(format!("{who}.{field}[{j}] (`{name}`)"), msg));
+                }
+            }
+        }
+        let cals = [
+            ("calibration", Some((m.calibration.mean, m.calibration.std))),
+            (
+                "file_calibration",
+                m.file_calibration.as_ref().map(|c| (c.mean, c.std)),
+            ),
+        ];
+        for (field, c) in cals {
+            let Some((mean, std)) = c else { continue };
+            if let Some(msg) = stat_problem(mean, false) {
+                problems.push(Problem::new(format!("{who}.{field}.mean"), msg));
+            }
+            if let Some(msg) = stat_problem(std, true) {
+                problems.push(Problem::new(format!("{who}.{field}.std"), msg));
+            }
+        }
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::Config {
+            origin: origin.to_string(),
+            problems,
+        })
+    }
+}
+
+/// Checks a bandwidth asked for against the analysed files: at least 1 and at most the SA's
+/// highest order on every shaft (half the samples per revolution, less one). Returns a warning
+/// per shaft where it exceeds the measured content's top order (the anti-alias cut-off or the
+/// Nyquist frequency over the shaft speed), whose energies are then noise or filter roll-off.
+pub fn check_bandwidth(
+    analysed: &[Vec<(String, ShaftBlocks)>],
+    bandwidth_orders: Option<u32>,
+) -> Result<Vec<String>> {
+    let Some(b) = bandwidth_orders else {
+        return Ok(Vec::new());
+    };
+    if b == 0 {
+        return Err(Error::Input {
+            key: "bandwidth_orders".into(),
+            message: "must be at least 1 order".into(),
+        });
+    }
+    let mut warnings = Vec::new();
+    let mut highest: BTreeMap<&str, (u32, u32)> = BTreeMap::new();
+    for a in analysed {
+        for (shaft, sb) in a {
+            let nyq = (sb.samples_per_rev / 2).saturating_sub(1) as u32;
+            let e = highest.entry(shaft).or_insert((nyq, sb.top_order));
+            e.0 = e.0.min(nyq);
+            e.1 = e.1.min(sb.top_order);
+        }
+    }
+    for (shaft, (nyq, top)) in highest {
+        if b > nyq {
+            return Err(Error::Input {
+                key: "bandwidth_orders".into(),
+                message: format!(
+                    "{b} orders exceeds the highest order of the synchronous average on shaft \
+                     {shaft} ({nyq}, half its samples per revolution less one)"
+                ),
+            });
+        }
+        if b > top {
+            warnings.push(format!(
+                "bandwidth_orders {b} exceeds the measured content of shaft {shaft} (top order \
+                 {top}: anti-alias cut-off or Nyquist over the shaft speed); the orders above are \
+                 noise or filter roll-off"
+            ));
+        }
+    }
+    Ok(warnings)
+}
+
+/// Refuses a file given twice among `files` (same path, or two paths to one file), naming it;
+/// `key` names the argument (`healthy`).
+pub fn check_distinct(files: &[PathBuf], key: &str) -> Result<()> {
+    let id = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let ids: Vec<PathBuf> = files.iter().map(|p| id(p)).collect();
+    for (i, a) in ids.iter().enumerate() {
+        if let Some(j) = ids[..i].iter().position(|b| b == a) {
+            return Err(Error::Input {
+                key: key.to_string(),
+                message: format!(
+                    "{} is given twice (as file {} and {}); each training file counts once",
+                    files[i].display(),
+                    j + 1,
+                    i + 1
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Refuses labelled states that repeat a name, and files given in two roles (healthy and a
+/// state, or two states): a record cannot be both. `states`: (name, files) as given.
+pub fn check_states(healthy: &[PathBuf], states: &[(String, Vec<PathBuf>)]) -> Result<()> {
+    let id = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    for (i, (name, _)) in states.iter().enumerate() {
+        if states[..i].iter().any(|(n, _)| n == name) {
+            return Err(Error::Input {
+                key: "state".into(),
+                message: format!(
+                    "state {name:?} is given twice: give its files once, comma-separated"
+                ),
+            });
+        }
+    }
+    let healthy_ids: Vec<PathBuf> = healthy.iter().map(|p| id(p)).collect();
+    let mut seen: Vec<(PathBuf, &str)> = Vec::new();
+    for (name, files) in states {
+        for f in files {
+            let fid = id(f);
+            if healthy_ids.contains(&fid) {
+                return Err(Error::Input {
+                    key: "state".into(),
+                    message: format!(
+                        "{name}: {} is also a healthy training file (--healthy); a record cannot \
+                         be both",
+                        f.display()
+                    ),
+                });
+            }
+            if let Some((_, other)) = seen.iter().find(|(s, _)| *s == fid) {
+                return Err(Error::Input {
+                    key: "state".into(),
+                    message: format!(
+                        "{} is given for both state {other:?} and state {name:?}",
+                        f.display()
+                    ),
+                });
+            }
+            seen.push((fid, name));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

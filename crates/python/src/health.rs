@@ -14,8 +14,8 @@ use health_indicator::{
 use order_tracking::Rig;
 
 pub use gear_experiment::health::{
-    FitOptions, Provenance, ScoreRow, calibration, fit_inputs, gear_name, plain_inputs,
-    score_paths, score_rows, shown_features,
+    FitOptions, Provenance, ScoreRow, calibration, check_model, fit_inputs, gear_name,
+    plain_inputs, score_paths, score_rows, shown_features,
 };
 
 use crate::error::{Context, Result};
@@ -28,8 +28,7 @@ pub fn fit_files(
     healthy: &[PathBuf],
     o: &FitOptions,
 ) -> Result<ModelSet> {
-    let (set, _) = fit_inputs(rig, rig_path, &plain_inputs(healthy), o, |_| {})?;
-    Ok(set)
+    Ok(fit_inputs(rig, rig_path, &plain_inputs(healthy), o, |_| {})?.set)
 }
 
 /// Scores files with a model set, as `gearlab score FILE…` does (`rig`: read the files with

@@ -5,12 +5,9 @@
 //! operating-system I/O error is their cause and `ValueError` otherwise, with the library's
 //! message. Long calls release the GIL.
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use health_indicator::{
-    EnsembleBaseline, FeatureParams, GearRef, HealthIndicator, ModelSet, SensitiveHi, TraditionalHi,
-};
+use health_indicator::{EnsembleBaseline, FeatureParams, GearRef, ModelSet};
 use numpy::ndarray::{ArrayViewD, Axis};
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn};
 use order_tracking::io::{Measurement, record};
@@ -22,7 +19,7 @@ use serde_json::Value;
 
 use crate::chain::{self, Chain, SimRequest};
 use crate::error::Error;
-use crate::health::{self, FitOptions, Provenance};
+use crate::health::{self, FitOptions};
 use crate::signal::{self, Derived, TsaOptions};
 
 /// A library error as the Python exception of its kind.
@@ -979,6 +976,7 @@ impl HealthModel {
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Self> {
         let set = ModelSet::load(&path).map_err(|e| err(e.into()))?;
+        health::check_model(&set, &path.display().to_string()).map_err(|e| err(e.into()))?;
         Ok(Self { set })
     }
 
@@ -986,18 +984,18 @@ impl HealthModel {
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Self> {
         let set = ModelSet::from_json(text, None).map_err(|e| err(e.into()))?;
+        health::check_model(&set, "the model text").map_err(|e| err(e.into()))?;
         Ok(Self { set })
     }
 
     /// Writes the models as `gearlab fit` does (the CLI's `gearlab score --model` reads it).
     fn save(&self, path: PathBuf) -> PyResult<()> {
         let text = self.pretty()?;
-        std::fs::write(&path, text).map_err(|source| {
-            err(Error::Io {
-                path: path.display().to_string(),
-                source,
-            })
-        })
+        // atomic: an exclusive temporary file beside it, renamed over it
+        let mut f = gear_experiment::write::AtomicFile::create(&path).map_err(|e| err(e.into()))?;
+        f.write_all(text.as_bytes()).map_err(|e| err(e.into()))?;
+        f.commit().map_err(|e| err(e.into()))?;
+        Ok(())
     }
 
     /// The model file's text.

@@ -73,7 +73,10 @@ def test_a_cli_model_round_trips_byte_for_byte(phm_model, tmp_path):
     out = tmp_path / "again.json"
     m.save(out)
     assert out.read_text() == phm_model.read_text()
-    assert len(m.models) == 4 and {g["gear"] for g in m.gears} == {"z48", "z24"}
+    # idler: traditional and sensitive HI of z48 and z24 (4), the own-orders HI of z24 and its
+    # images (2: its odd harmonics are its own), the shaft's shaft-order HI (1)
+    assert len(m.models) == 7
+    assert {g["gear"] for g in m.gears} == {"z48", "z24", "shaft_orders"}
 
 
 def test_score_equals_gearlab_score(cli_scores, phm_model):

@@ -190,6 +190,10 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         .iter()
         .map(|s| parse_state(s))
         .collect::<anyhow::Result<_>>()?;
+    // a file twice, a state twice, a file in two roles: refused before any analysis
+    gear_experiment::health::check_distinct(&args.healthy, "healthy")
+        .and_then(|()| gear_experiment::health::check_states(&args.healthy, &states_in))
+        .map_err(crate::cmd::fit::flag_error)?;
     if !(args.test_fraction > 0.0 && args.test_fraction < 1.0) {
         bail!(
             "--test-fraction must lie in (0, 1), got {}",

@@ -100,9 +100,11 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         calibration: args.calibration.into(),
         bandwidth_orders: args.bandwidth_orders,
     };
-    let (set, _) = fit_inputs(&rig, &args.rig, &inputs, &opts, |i| {
+    let fitted = fit_inputs(&rig, &args.rig, &inputs, &opts, |i| {
         say(ctx, &format!("fit: {} ({})", i.path.display(), i.label));
-    })?;
+    })
+    .map_err(flag_error)?;
+    let set = fitted.set;
     let value: serde_json::Value = serde_json::from_str(&set.to_json()?)?;
     write_json(&args.out, &value)?;
     let models: Vec<serde_json::Value> = set.models.iter().map(model_summary).collect();
@@ -145,7 +147,21 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     Ok(Report::new(
         json!({ "out": args.out.display().to_string(), "labels": set.labels(), "models": models }),
         text,
-    ))
+    )
+    .with_warnings(fitted.warnings))
+}
+
+/// A library error with its input key spelled as the command-line option (`healthy` →
+/// `--healthy`, `bandwidth_orders` → `--bandwidth-orders`).
+pub fn flag_error(e: gear_experiment::Error) -> anyhow::Error {
+    match e {
+        gear_experiment::Error::Input { key, message }
+            if key.chars().all(|c| c.is_ascii_lowercase() || c == '_') =>
+        {
+            anyhow::anyhow!("--{}: {message}", key.replace('_', "-"))
+        }
+        other => other.into(),
+    }
 }
 
 /// One model's summary for reports.

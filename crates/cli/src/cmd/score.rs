@@ -15,7 +15,7 @@ use crate::cmd::fit::{load_rig, manifest_inputs, plain_inputs};
 use crate::output::Report;
 
 // The glue lives in gear-experiment (shared with the Python bindings).
-use gear_experiment::health::{Provenance, load_model, plain_label, score_rows};
+use gear_experiment::health::{Provenance, load_model, plain_label, rig_warnings, score_rows};
 pub use gear_experiment::health::{Scored, score_file};
 
 /// Arguments of `gearlab score`.
@@ -140,7 +140,7 @@ pub fn report(
             l.gear_sigma.map_or("-".into(), |g| format!("{g:.2}σ")),
             l.other_sigma
         ));
-        warnings.extend(d.warnings.iter().cloned());
+        warnings.extend(s.warnings());
     }
     (
         json!({
@@ -154,10 +154,14 @@ pub fn report(
 /// Runs the subcommand.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     let (set, prov) = load_model(&args.model)?;
-    let rig = match &args.rig {
-        Some(p) => load_rig(p)?,
-        None => prov.rig.clone(),
+    let (rig, rig_origin) = match &args.rig {
+        Some(p) => (load_rig(p)?, p.display().to_string()),
+        None => (
+            prov.rig.clone(),
+            format!("{} (recorded in the model)", prov.rig_path),
+        ),
     };
+    let mut warnings = rig_warnings(&rig, &rig_origin);
     let inputs = match &args.manifest {
         Some(m) => manifest_inputs(m, ManifestNeeds::default())?,
         None => {
@@ -174,11 +178,15 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         }
         scored.push(score_file(&set, &prov, &rig, i, None)?);
     }
-    let (value, text) = report(&scored, &prov, args.all_features);
-    if !ctx.json {
-        for w in value["warnings"].as_array().into_iter().flatten() {
-            eprintln!("score: warning: {}", w.as_str().unwrap_or_default());
-        }
+    let (mut value, text) = report(&scored, &prov, args.all_features);
+    // the per-file warnings join the rig's in the report's list (stderr and `warnings`)
+    if let Some(w) = value.as_object_mut().and_then(|o| o.remove("warnings")) {
+        warnings.extend(
+            w.as_array()
+                .into_iter()
+                .flatten()
+                .filter_map(|w| w.as_str().map(String::from)),
+        );
     }
-    Ok(Report::new(value, text))
+    Ok(Report::new(value, text).with_warnings(warnings))
 }

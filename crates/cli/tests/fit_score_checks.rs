@@ -1,0 +1,284 @@
+//! Input checks of `gearlab fit`, `score` and `evaluate` (issue #13), through the real binary
+//! on the PHM09 clips in `fixtures/phm09`: a model that cannot give finite HIs is refused at
+//! load naming the field and the gear, an impossible bandwidth is refused naming the key, a
+//! file given twice or in two roles is refused naming it, a training file scored again is
+//! warned about, and rig warnings and reader notes reach stderr and the `warnings` array.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn clip(name: &str) -> String {
+    root()
+        .join("fixtures/phm09")
+        .join(format!("{name}_clip.zip"))
+        .display()
+        .to_string()
+}
+
+fn rig() -> String {
+    root()
+        .join("configs/phm09-helical.toml")
+        .display()
+        .to_string()
+}
+
+/// Runs `gearlab --json ARGS`: (exit code, stdout JSON, stderr).
+fn gearlab(args: &[&str]) -> (i32, serde_json::Value, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_gearlab"))
+        .arg("--json")
+        .args(args)
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "stdout not JSON ({e}): {}",
+            String::from_utf8_lossy(&out.stdout)
+        )
+    });
+    (
+        out.status.code().unwrap_or(-1),
+        v,
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("gearlab-fsc-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `gearlab fit` of the idler shaft on the healthy 30 Hz clip.
+fn fit_idler(dir: &Path) -> PathBuf {
+    let model = dir.join("model.json");
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--shaft",
+        "idler",
+        "--revs-per-block",
+        "2",
+        "--healthy",
+        &clip("helical1_30hz_High_1"),
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{v}");
+    model
+}
+
+fn error_of(v: &serde_json::Value) -> String {
+    v["error"].as_str().unwrap_or_default().to_string()
+}
+
+/// A model whose standardisation spread is 1e-300, or whose mean is 1e308, cannot give a finite
+/// HI (the z-score of any measured value overflows when squared); `score` refuses it at load,
+/// naming the field, the feature and the gear, instead of printing `inf`/`null` HIs with exit 0.
+#[test]
+fn a_model_that_cannot_give_finite_his_is_refused_at_load() {
+    let dir = tmp("overflow");
+    let model = fit_idler(&dir);
+    let text = std::fs::read_to_string(&model).unwrap();
+    let good: serde_json::Value = serde_json::from_str(&text).unwrap();
+    // The sensitive HI of idler/z24: find it, then break one statistic.
+    let k = good["models"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|m| m["gear"]["gear"] == "z24" && m["hi"]["kind"] == "sensitive")
+        .unwrap();
+    for (field, value) in [("std", 1e-300), ("mean", 1e308)] {
+        let mut bad = good.clone();
+        bad["models"][k][field][0] = serde_json::json!(value);
+        let p = dir.join(format!("bad-{field}.json"));
+        std::fs::write(&p, serde_json::to_string_pretty(&bad).unwrap()).unwrap();
+        let (code, v, _) = gearlab(&[
+            "score",
+            "--model",
+            p.to_str().unwrap(),
+            &clip("helical2_30hz_High_1"),
+        ]);
+        assert_eq!(code, 1, "{field} = {value}: {v}");
+        let e = error_of(&v);
+        assert!(e.contains(field), "names the field {field}: {e}");
+        assert!(e.contains("idler/z24"), "names the gear: {e}");
+        assert!(v.get("results").is_none(), "no HIs printed: {v}");
+    }
+}
+
+/// A bandwidth above the SA's highest order (half the samples per revolution) has no meaning;
+/// `fit` refuses it naming `--bandwidth-orders` and the shaft (today's main fits with it).
+#[test]
+fn an_impossible_bandwidth_is_refused_naming_the_key() {
+    let dir = tmp("bandwidth");
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--shaft",
+        "idler",
+        "--revs-per-block",
+        "2",
+        "--healthy",
+        &clip("helical1_30hz_High_1"),
+        "--bandwidth-orders",
+        "1000000000",
+        "--out",
+        dir.join("m.json").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let e = error_of(&v);
+    assert!(e.contains("--bandwidth-orders"), "{e}");
+    assert!(e.contains("idler"), "{e}");
+    assert!(!dir.join("m.json").exists());
+}
+
+/// The same file twice in `--healthy` is refused before any file is analysed, naming the file
+/// (today's main analyses them first, so the error is about the missing third file).
+#[test]
+fn the_same_file_twice_in_healthy_is_refused_naming_it() {
+    let dir = tmp("twice");
+    let h = clip("helical1_30hz_High_1");
+    let missing = dir.join("missing.zip");
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--healthy",
+        &h,
+        &h,
+        missing.to_str().unwrap(),
+        "--out",
+        dir.join("m.json").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let e = error_of(&v);
+    assert!(e.contains("--healthy"), "{e}");
+    assert!(e.contains("helical1_30hz_High_1_clip.zip"), "{e}");
+    assert!(e.contains("twice"), "{e}");
+}
+
+/// Two `--state` of one name are refused naming the state; a file given both as healthy and
+/// as a fault state is refused naming the file (a record cannot be both).
+#[test]
+fn evaluate_refuses_a_state_twice_and_a_training_file_as_a_state() {
+    let dir = tmp("states");
+    let h = clip("helical1_30hz_High_1");
+    let f = clip("helical2_30hz_High_1");
+    let run = |states: &[String]| {
+        let mut args = vec![
+            "evaluate".to_string(),
+            "--rig".into(),
+            rig(),
+            "--shaft".into(),
+            "idler".into(),
+            "--revs-per-block".into(),
+            "2".into(),
+            "--healthy".into(),
+            h.clone(),
+        ];
+        for s in states {
+            args.push("--state".into());
+            args.push(s.clone());
+        }
+        args.push("--out".into());
+        args.push(dir.join("ev").display().to_string());
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        gearlab(&a)
+    };
+    let (code, v, _) = run(&[format!("chipped={f}"), format!("chipped={f}")]);
+    assert_eq!(code, 1, "{v}");
+    let e = error_of(&v);
+    assert!(e.contains("--state") && e.contains("chipped"), "{e}");
+    let (code, v, _) = run(&[format!("chipped={h}")]);
+    assert_eq!(code, 1, "{v}");
+    let e = error_of(&v);
+    assert!(e.contains("helical1_30hz_High_1_clip.zip"), "{e}");
+    assert!(e.contains("--healthy"), "{e}");
+}
+
+/// Scoring a file the model was trained on gives in-sample σ (smaller than a new file's):
+/// `score` says so loudly, on stderr and in the `warnings` array, and still scores it.
+#[test]
+fn scoring_a_training_file_warns_loudly() {
+    let dir = tmp("reuse");
+    let model = fit_idler(&dir);
+    let (code, v, _) = gearlab(&[
+        "score",
+        "--model",
+        model.to_str().unwrap(),
+        &clip("helical1_30hz_High_1"),
+    ]);
+    assert_eq!(code, 0, "{v}");
+    let w = v["warnings"].as_array().unwrap();
+    assert!(
+        w.iter().any(|w| {
+            let w = w.as_str().unwrap();
+            w.contains("helical1_30hz_High_1_clip.zip") && w.contains("training")
+        }),
+        "{w:?}"
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_gearlab"))
+        .args(["score", "--model", model.to_str().unwrap()])
+        .arg(clip("helical1_30hz_High_1"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("warning:") && err.contains("training"),
+        "{err}"
+    );
+}
+
+/// The rig's warnings (here: a shaft that carries no gear) are printed by `fit` and
+/// `score`, on stderr in text mode and in the `warnings` array under `--json`.
+#[test]
+fn rig_warnings_reach_fit_and_score() {
+    let dir = tmp("rigwarn");
+    let text = std::fs::read_to_string(rig()).unwrap();
+    // A shaft without gears: legal (it can be averaged), but it has no mesh orders.
+    let odd = format!("{text}\n[shafts.spare]\nratio_to_tach = 0.5\ngear_teeth = []\n");
+    let odd_rig = dir.join("odd.toml");
+    std::fs::write(&odd_rig, odd).unwrap();
+    let model = dir.join("m.json");
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        odd_rig.to_str().unwrap(),
+        "--shaft",
+        "idler",
+        "--revs-per-block",
+        "2",
+        "--healthy",
+        &clip("helical1_30hz_High_1"),
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{v}");
+    let has = |v: &serde_json::Value| {
+        v["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("shafts.spare.gear_teeth"))
+    };
+    assert!(has(&v), "{v}");
+    let (code, v, _) = gearlab(&[
+        "score",
+        "--model",
+        model.to_str().unwrap(),
+        "--rig",
+        odd_rig.to_str().unwrap(),
+        &clip("helical2_30hz_High_1"),
+    ]);
+    assert_eq!(code, 0, "{v}");
+    assert!(has(&v), "{v}");
+}
