@@ -82,8 +82,15 @@ pub fn rel_paths(key: &str) -> (String, String) {
 /// Writes a case result (`.npy` first, then the `.json` completion marker with the checksum).
 pub fn write(out: &OutDir, r: &CaseResult) -> Result<()> {
     let (json, npy) = rel_paths(&r.key);
+    // 2-D, one block per row (blocks × samples per block), C order
     let flat: Vec<f64> = r.sa.iter().flatten().copied().collect();
-    let bytes = order_tracking::io::npy::encode_f64(&flat);
+    let cols = r.sa.first().map_or(0, Vec::len);
+    let bytes = order_tracking::io::npy::encode_f64_2d(r.sa.len(), cols, &flat).map_err(|e| {
+        Error::Store {
+            path: npy.clone().into(),
+            message: format!("the blocks' SAs are not equally long: {e}"),
+        }
+    })?;
     out.write(&npy, &bytes)?;
     let mut stored = r.clone();
     stored.sa_checksum = format!("{:016x}", fnv1a(&bytes));
@@ -159,11 +166,28 @@ pub fn read_file(json: &Path) -> Result<CaseResult> {
             ),
         });
     }
-    let flat = order_tracking::io::npy::read_f64(&npy).map_err(|e| Error::Store {
+    let a = order_tracking::io::npy::read_array(&npy).map_err(|e| Error::Store {
         path: npy.clone(),
         message: e.to_string(),
     })?;
     let n = r.samples_per_rev;
+    // 2-D (blocks × samples per block), or 1-D concatenated blocks as written before
+    let shape_ok = match a.shape.as_slice() {
+        [_] => true,
+        [rows, cols] => *rows == r.revolutions.len() && *cols == n,
+        _ => false,
+    };
+    if !shape_ok {
+        return Err(Error::Store {
+            path: npy,
+            message: format!(
+                "shape {:?}, expected ({}, {n}) (blocks × samples per revolution)",
+                a.shape,
+                r.revolutions.len()
+            ),
+        });
+    }
+    let flat = a.data;
     if n == 0 || flat.len() != n * r.revolutions.len() {
         return Err(Error::Store {
             path: npy,
@@ -268,5 +292,64 @@ impl Lock {
 impl Drop for Lock {
     fn drop(&mut self) {
         let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    fn case(sa: Vec<Vec<f64>>) -> CaseResult {
+        CaseResult {
+            format: CASE_FORMAT.into(),
+            version: CASE_VERSION,
+            key: "v0/45rps/healthy/r000".into(),
+            hash: "h".into(),
+            variant: 0,
+            speed_rps: 45.0,
+            state: "healthy".into(),
+            record: 0,
+            seed: 1,
+            gms_mean_n_per_m: 1e8,
+            gear_speed_hz: 45.0,
+            revolutions: vec![4; sa.len()],
+            samples_per_rev: sa.first().map_or(0, Vec::len),
+            pulse_problems: Vec::new(),
+            simulate_wall_s: 0.0,
+            realtime_factor: 1.0,
+            sa_checksum: String::new(),
+            record_files: Vec::new(),
+            gms_sa_n_per_m: Vec::new(),
+            sa,
+        }
+    }
+
+    /// The SAs are stored 2-D, one block per row; the file of an older campaign (1-D, the
+    /// blocks concatenated) still reads. Reference: the values written, and the `.npy` header's
+    /// shape as numpy writes it for a (3, 4) C-order array.
+    #[test]
+    fn sas_are_stored_one_block_per_row_and_old_flat_files_still_read() {
+        let dir = std::env::temp_dir().join(format!("gearlab-store-{}", std::process::id()));
+        let out = OutDir::create(&dir).unwrap();
+        let sa: Vec<Vec<f64>> = (0..3)
+            .map(|b| (0..4).map(|i| f64::from(b * 10 + i)).collect())
+            .collect();
+        let r = case(sa.clone());
+        write(&out, &r).unwrap();
+        let (json, npy) = rel_paths(&r.key);
+        let a = order_tracking::io::npy::read_array(dir.join(&npy)).unwrap();
+        assert_eq!(a.shape, vec![3, 4]);
+        assert_eq!(read_file(&dir.join(&json)).unwrap().sa, sa);
+        // an older 1-D file with its checksum
+        let flat: Vec<f64> = sa.iter().flatten().copied().collect();
+        let bytes = order_tracking::io::npy::encode_f64(&flat);
+        out.write(&npy, &bytes).unwrap();
+        let mut old = r.clone();
+        old.sa_checksum = format!("{:016x}", fnv1a(&bytes));
+        out.write(&json, serde_json::to_string(&old).unwrap().as_bytes())
+            .unwrap();
+        assert_eq!(read_file(&dir.join(&json)).unwrap().sa, sa);
+        std::fs::remove_dir_all(&dir).ok();
     }
 }
