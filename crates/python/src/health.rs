@@ -157,13 +157,13 @@ pub fn fit_sa(
     Ok(set)
 }
 
+/// (traditional σ, sensitive σ, own-orders σ, block calibration) of one record.
+pub type BlockSigmas = (Option<f64>, Option<f64>, Option<f64>, Option<String>);
+
 /// Scores the features of one record with the models of its gear, adding NA4/NB4 against the
 /// model's baseline to `feats`. Returns (traditional σ, sensitive σ, own-orders σ, block
 /// calibration).
-pub fn score_features(
-    set: &ModelSet,
-    f: &Features,
-) -> Result<(Option<f64>, Option<f64>, Option<f64>, Option<String>)> {
+pub fn score_features(set: &ModelSet, f: &Features) -> Result<BlockSigmas> {
     let scores = set.score(f)?;
     let get = |hi: &str| scores.iter().find(|s| s.hi == hi);
     let (trad, sens, own) = (get("traditional"), get("sensitive"), get("own"));
