@@ -82,8 +82,15 @@ pub fn rel_paths(key: &str) -> (String, String) {
 /// Writes a case result (`.npy` first, then the `.json` completion marker with the checksum).
 pub fn write(out: &OutDir, r: &CaseResult) -> Result<()> {
     let (json, npy) = rel_paths(&r.key);
+    // 2-D, one block per row (blocks × samples per block), C order
     let flat: Vec<f64> = r.sa.iter().flatten().copied().collect();
-    let bytes = order_tracking::io::npy::encode_f64(&flat);
+    let cols = r.sa.first().map_or(0, Vec::len);
+    let bytes = order_tracking::io::npy::encode_f64_2d(r.sa.len(), cols, &flat).map_err(|e| {
+        Error::Store {
+            path: npy.clone().into(),
+            message: format!("the blocks' SAs are not equally long: {e}"),
+        }
+    })?;
     out.write(&npy, &bytes)?;
     let mut stored = r.clone();
     stored.sa_checksum = format!("{:016x}", fnv1a(&bytes));
@@ -130,25 +137,24 @@ pub fn find(dir: &Path, case: &Case) -> Found {
     }
 }
 
-/// The fields of a case file that say whether it is complete and current.
-#[derive(Deserialize)]
-struct Marker {
-    format: String,
-    version: u32,
-    hash: String,
-}
-
-/// True when `case` has a completion marker of the current format and hash in `dir` (its
-/// `.json`), without reading its arrays or verifying their checksum: enough to count the cases
-/// of other shards, which their own runs (and `merge`) verify.
-pub fn has_current_marker(dir: &Path, case: &Case) -> bool {
+/// The completion marker of a case only: its `.json` exists, is a case file of this format and
+/// holds the case's current hash. Neither the arrays nor their checksum are read (that is
+/// [`find`]'s job when a case is reused or evaluated); this is enough to count what a campaign
+/// still misses after a run, without re-reading every case of every shard.
+pub fn is_marked_current(dir: &Path, case: &Case) -> bool {
+    /// The fields of a case file the marker needs (the rest is skipped unread).
+    #[derive(Deserialize)]
+    struct Marker {
+        format: String,
+        version: u32,
+        hash: String,
+    }
     let json = dir.join("cases").join(format!("{}.json", case.key()));
-    std::fs::read_to_string(&json)
-        .ok()
-        .and_then(|t| serde_json::from_str::<Marker>(&t).ok())
-        .is_some_and(|m| {
-            m.format == CASE_FORMAT && m.version == CASE_VERSION && m.hash == case.hash
-        })
+    let Ok(text) = std::fs::read_to_string(&json) else {
+        return false;
+    };
+    serde_json::from_str::<Marker>(&text)
+        .is_ok_and(|m| m.format == CASE_FORMAT && m.version == CASE_VERSION && m.hash == case.hash)
 }
 
 /// Reads one case result file and its SAs, verifying the arrays' checksum.
@@ -180,11 +186,28 @@ pub fn read_file(json: &Path) -> Result<CaseResult> {
             ),
         });
     }
-    let flat = order_tracking::io::npy::read_f64(&npy).map_err(|e| Error::Store {
+    let a = order_tracking::io::npy::read_array(&npy).map_err(|e| Error::Store {
         path: npy.clone(),
         message: e.to_string(),
     })?;
     let n = r.samples_per_rev;
+    // 2-D (blocks × samples per block), or 1-D concatenated blocks as written before
+    let shape_ok = match a.shape.as_slice() {
+        [_] => true,
+        [rows, cols] => *rows == r.revolutions.len() && *cols == n,
+        _ => false,
+    };
+    if !shape_ok {
+        return Err(Error::Store {
+            path: npy,
+            message: format!(
+                "shape {:?}, expected ({}, {n}) (blocks × samples per revolution)",
+                a.shape,
+                r.revolutions.len()
+            ),
+        });
+    }
+    let flat = a.data;
     if n == 0 || flat.len() != n * r.revolutions.len() {
         return Err(Error::Store {
             path: npy,
@@ -297,38 +320,123 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
 
-    /// The marker check counts other shards' cases from their JSON alone. Reference: a case
-    /// file of the current format and hash (no `.sa.npy` at all: the arrays are not read) is
-    /// current; another hash, another version, garbage or no file is not.
+    /// Reference: the marker's definition (the JSON exists, of this format and version, with
+    /// the case's hash) on constructed cases; the arrays are `find`'s business, not the
+    /// marker's.
     #[test]
-    fn the_completion_marker_alone_says_current() {
+    fn the_marker_reads_the_json_only() -> Result<()> {
         let dir = std::env::temp_dir().join(format!("gearlab-marker-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
+        let out = OutDir::create(&dir)?;
         let case = Case {
             index: 0,
+            variant: 0,
+            speed_rps: 45.0,
+            state: "BT3".into(),
+            record: 2,
+            seed: 9,
+            hash: "00ff".into(),
+        };
+        assert!(!is_marked_current(&dir, &case), "no JSON yet");
+        let result = CaseResult {
+            format: CASE_FORMAT.into(),
+            version: CASE_VERSION,
+            key: case.key(),
+            hash: case.hash.clone(),
+            variant: 0,
+            speed_rps: 45.0,
+            state: "BT3".into(),
+            record: 2,
+            seed: 9,
+            gms_mean_n_per_m: 4.4e8,
+            gear_speed_hz: 23.0,
+            revolutions: vec![2, 2],
+            samples_per_rev: 4,
+            pulse_problems: Vec::new(),
+            simulate_wall_s: 0.1,
+            realtime_factor: 10.0,
+            sa_checksum: String::new(),
+            record_files: Vec::new(),
+            gms_sa_n_per_m: Vec::new(),
+            sa: vec![vec![1.0, 2.0, 3.0, 4.0], vec![5.0, 6.0, 7.0, 8.0]],
+        };
+        write(&out, &result)?;
+        assert!(is_marked_current(&dir, &case));
+        let other = Case {
+            hash: "00fe".into(),
+            ..case.clone()
+        };
+        assert!(!is_marked_current(&dir, &other), "another config's hash");
+        // A flipped bit in the arrays: the marker still stands, `find` reports the damage.
+        let (json, npy) = rel_paths(&case.key());
+        let mut bytes = std::fs::read(dir.join(&npy)).map_err(|e| Error::io("reading", &npy, e))?;
+        if let Some(b) = bytes.last_mut() {
+            *b ^= 1;
+        }
+        std::fs::write(dir.join(&npy), &bytes).map_err(|e| Error::io("writing", &npy, e))?;
+        assert!(is_marked_current(&dir, &case));
+        assert!(matches!(find(&dir, &case), Found::Corrupt(_)));
+        // A JSON that is not a case file of this format.
+        std::fs::write(
+            dir.join(&json),
+            "{\"format\": \"other\", \"version\": 2, \"hash\": \"00ff\"}",
+        )
+        .map_err(|e| Error::io("writing", &json, e))?;
+        assert!(!is_marked_current(&dir, &case));
+        let _ = std::fs::remove_dir_all(&dir);
+        Ok(())
+    }
+
+    fn case(sa: Vec<Vec<f64>>) -> CaseResult {
+        CaseResult {
+            format: CASE_FORMAT.into(),
+            version: CASE_VERSION,
+            key: "v0/45rps/healthy/r000".into(),
+            hash: "h".into(),
             variant: 0,
             speed_rps: 45.0,
             state: "healthy".into(),
             record: 0,
             seed: 1,
-            hash: "00000000000000aa".into(),
-        };
-        let json = dir.join("cases").join(format!("{}.json", case.key()));
-        std::fs::create_dir_all(json.parent().unwrap()).unwrap();
-        assert!(!has_current_marker(&dir, &case), "no file");
-        let marker = |version: u32, hash: &str| {
-            format!(
-                r#"{{"format": "{CASE_FORMAT}", "version": {version}, "hash": "{hash}", "key": "k"}}"#
-            )
-        };
-        std::fs::write(&json, marker(CASE_VERSION, "00000000000000aa")).unwrap();
-        assert!(has_current_marker(&dir, &case));
-        std::fs::write(&json, marker(CASE_VERSION, "00000000000000bb")).unwrap();
-        assert!(!has_current_marker(&dir, &case), "other hash");
-        std::fs::write(&json, marker(CASE_VERSION + 1, "00000000000000aa")).unwrap();
-        assert!(!has_current_marker(&dir, &case), "other version");
-        std::fs::write(&json, "{ not json").unwrap();
-        assert!(!has_current_marker(&dir, &case), "garbage");
-        let _ = std::fs::remove_dir_all(&dir);
+            gms_mean_n_per_m: 1e8,
+            gear_speed_hz: 45.0,
+            revolutions: vec![4; sa.len()],
+            samples_per_rev: sa.first().map_or(0, Vec::len),
+            pulse_problems: Vec::new(),
+            simulate_wall_s: 0.0,
+            realtime_factor: 1.0,
+            sa_checksum: String::new(),
+            record_files: Vec::new(),
+            gms_sa_n_per_m: Vec::new(),
+            sa,
+        }
+    }
+
+    /// The SAs are stored 2-D, one block per row; the file of an older campaign (1-D, the
+    /// blocks concatenated) still reads. Reference: the values written, and the `.npy` header's
+    /// shape as numpy writes it for a (3, 4) C-order array.
+    #[test]
+    fn sas_are_stored_one_block_per_row_and_old_flat_files_still_read() {
+        let dir = std::env::temp_dir().join(format!("gearlab-store-{}", std::process::id()));
+        let out = OutDir::create(&dir).unwrap();
+        let sa: Vec<Vec<f64>> = (0..3)
+            .map(|b| (0..4).map(|i| f64::from(b * 10 + i)).collect())
+            .collect();
+        let r = case(sa.clone());
+        write(&out, &r).unwrap();
+        let (json, npy) = rel_paths(&r.key);
+        let a = order_tracking::io::npy::read_array(dir.join(&npy)).unwrap();
+        assert_eq!(a.shape, vec![3, 4]);
+        assert_eq!(read_file(&dir.join(&json)).unwrap().sa, sa);
+        // an older 1-D file with its checksum
+        let flat: Vec<f64> = sa.iter().flatten().copied().collect();
+        let bytes = order_tracking::io::npy::encode_f64(&flat);
+        out.write(&npy, &bytes).unwrap();
+        let mut old = r.clone();
+        old.sa_checksum = format!("{:016x}", fnv1a(&bytes));
+        out.write(&json, serde_json::to_string(&old).unwrap().as_bytes())
+            .unwrap();
+        assert_eq!(read_file(&dir.join(&json)).unwrap().sa, sa);
+        std::fs::remove_dir_all(&dir).ok();
     }
 }
