@@ -72,6 +72,43 @@ fn wav_header_claiming_huge_data_is_a_typed_error() {
     }
 }
 
+/// fuzz target `file_readers`, artifact `timeout-0a7e7836…` (kept in
+/// `fuzz/regressions/file_readers/`): a 241-byte `.npy` whose `descr` opens about 200 nested
+/// brackets; the header's literal parser backtracked for more than 10 s on it. Reference: the
+/// `.npy` format (NumPy NEP 1) — a plain numeric array's header nests two levels (the dict and
+/// the shape tuple), so the reader refuses deeper nesting before parsing and names it.
+#[test]
+fn deeply_nested_npy_header_is_refused_before_parsing() {
+    let rig = Rig::from_toml_str(Path::new("rig.toml"), RIG).unwrap();
+    let art = Path::new(env!("CARGO_MANIFEST_DIR")).join(
+        "../../fuzz/regressions/file_readers/timeout-0a7e78365c38a3ffc64d47e85bd8cb33ca526904",
+    );
+    let bytes = std::fs::read(&art).expect("the fuzz artifact is part of the repository");
+    let p = tmp("fuzz-nested.npy");
+    std::fs::write(&p, &bytes[1..]).unwrap();
+    let e = read_measurement(&p, &rig).unwrap_err().to_string();
+    assert!(e.contains("fuzz-nested.npy") && e.contains("nested"), "{e}");
+
+    // A constructed header of the same kind, with a valid shape: still refused by depth.
+    let mut dict = String::from("{'descr': ");
+    dict.push_str(&"[".repeat(60));
+    dict.push_str("'<f8'");
+    dict.push_str(&"]".repeat(60));
+    dict.push_str(", 'fortran_order': False, 'shape': (2,), }");
+    while (10 + dict.len() + 1) % 64 != 0 {
+        dict.push(' ');
+    }
+    dict.push('\n');
+    let mut npy = b"\x93NUMPY\x01\x00".to_vec();
+    npy.extend_from_slice(&u16::try_from(dict.len()).unwrap().to_le_bytes());
+    npy.extend_from_slice(dict.as_bytes());
+    npy.extend_from_slice(&[0u8; 16]);
+    let p = tmp("nested-60.npy");
+    std::fs::write(&p, &npy).unwrap();
+    let e = read_measurement(&p, &rig).unwrap_err().to_string();
+    assert!(e.contains("nested 61 levels"), "{e}");
+}
+
 /// The same header claim, but small enough to allocate: still a typed error (truncated data).
 #[test]
 fn truncated_wav_is_a_typed_error() {

@@ -169,6 +169,30 @@ pub fn array_to_columns(a: &Array) -> std::result::Result<(Vec<Vec<f64>>, Vec<St
     Ok((out, notes))
 }
 
+/// The deepest bracket nesting a header may have: the dict, the shape tuple, and room for a
+/// list-valued `descr` one level down (structured dtypes, refused later with their own message).
+const MAX_HEADER_DEPTH: usize = 4;
+
+/// Maximum depth of `()`, `[]` and `{}` outside quoted strings (either quote, no escapes
+/// needed for a header's contents).
+fn nesting_depth(text: &str) -> usize {
+    let (mut depth, mut max, mut quote) = (0usize, 0usize, None::<char>);
+    for c in text.chars() {
+        match (quote, c) {
+            (Some(q), c) if c == q => quote = None,
+            (Some(_), _) => {}
+            (None, '\'' | '"') => quote = Some(c),
+            (None, '(' | '[' | '{') => {
+                depth += 1;
+                max = max.max(depth);
+            }
+            (None, ')' | ']' | '}') => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    max
+}
+
 /// Checks the parts of the header that [`npyz`] would trust (header length against the file,
 /// a well-formed dict, the shape's element count) before handing it the bytes.
 fn precheck(bytes: &[u8]) -> std::result::Result<(usize, Vec<usize>), String> {
@@ -196,6 +220,16 @@ fn precheck(bytes: &[u8]) -> std::result::Result<(usize, Vec<usize>), String> {
     let text = std::str::from_utf8(&bytes[start..end])
         .map_err(|_| "header is not text".to_string())?
         .trim_end();
+    // The dict literal's parser backtracks on deep nesting (a 241-byte header opening ~200
+    // brackets took > 10 s, fuzz target `file_readers`); a header of a plain numeric dtype
+    // nests two levels (dict, shape tuple), so anything deeper is refused before parsing.
+    let depth = nesting_depth(text);
+    if depth > MAX_HEADER_DEPTH {
+        return Err(format!(
+            "malformed header: nested {depth} levels deep (a plain numeric array's header nests \
+             {MAX_HEADER_DEPTH} at most)"
+        ));
+    }
     let value: py_literal::Value = text.parse().map_err(|_| {
         // name the usual culprit: a misspelt boolean
         let flag = text
