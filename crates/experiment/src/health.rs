@@ -751,6 +751,12 @@ pub fn score_file(
     })
 }
 
+/// Whether feature `name` is shown per block: every feature with `all`, else all but the
+/// segments' spectral energies (each segment keeps its RMS).
+pub fn is_shown(name: &str, all: bool) -> bool {
+    all || !name.starts_with("seg") || name.ends_with(".rms")
+}
+
 /// The features shown per block (every feature with `all`, else all but the segments'
 /// spectral energies), with NA4 and NB4 against `baseline` when there is one.
 pub fn shown_features(
@@ -762,7 +768,7 @@ pub fn shown_features(
         .names
         .iter()
         .zip(&f.values)
-        .filter(|(n, _)| all || !n.starts_with("seg") || n.ends_with(".rms"))
+        .filter(|(n, _)| is_shown(n, all))
         .map(|(n, v)| (n.clone(), *v))
         .collect();
     if let Some(base) = baseline {
@@ -810,13 +816,7 @@ pub fn score_rows(s: &Scored, prov: &Provenance, all_features: bool) -> Vec<Scor
     let mut rows = Vec::new();
     for sr in &s.records.shafts {
         for (z, recs) in &sr.gears {
-            let find = |hi: &str| {
-                d.indicators.iter().find(|i| {
-                    i.indicator.shaft == sr.shaft
-                        && i.indicator.teeth == Some(*z)
-                        && i.indicator.hi == hi
-                })
-            };
+            let find = |hi: &str| d.gear_indicator(&sr.shaft, *z, hi);
             let (trad, sens, own) = (find("traditional"), find("sensitive"), find("own"));
             let gear = recs
                 .first()

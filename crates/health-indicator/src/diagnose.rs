@@ -254,6 +254,16 @@ pub struct FileDiagnosis {
     pub warnings: Vec<String>,
 }
 
+impl FileDiagnosis {
+    /// The indicator `hi` (`traditional`, `sensitive`, `own`, `images`) of the gear with
+    /// `teeth` on `shaft`, if the model has one.
+    pub fn gear_indicator(&self, shaft: &str, teeth: u32, hi: &str) -> Option<&FileIndicator> {
+        self.indicators.iter().find(|i| {
+            i.indicator.shaft == shaft && i.indicator.teeth == Some(teeth) && i.indicator.hi == hi
+        })
+    }
+}
+
 /// The alarm threshold of a file ([`alarm_threshold`]): over its alarm indicators (every HI
 /// but `images`), `F` = the fewest training recordings behind one of their file calibrations
 /// and `K` = their number; [`ALARM_SIGMA`] when one of them has no file calibration (a

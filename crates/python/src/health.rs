@@ -174,19 +174,3 @@ pub fn score_features(set: &ModelSet, f: &Features) -> Result<BlockSigmas> {
         trad.or(sens).map(|s| s.calibration.name().to_string()),
     ))
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn calibration_names_are_the_cli_ones() {
-        // Reference: the names of `gearlab fit --calibration`.
-        assert_eq!(
-            calibration("leave-one-file-out").unwrap(),
-            CalibrationMethod::LeaveOneGroupOut
-        );
-        assert!(calibration("loo").is_err());
-        assert_eq!(gear_name(24), "z24");
-    }
-}

@@ -598,7 +598,7 @@ fn metrics_map(
         .names
         .iter()
         .zip(&f.values)
-        .filter(|(n, _)| all || !n.starts_with("seg") || n.ends_with(".rms"))
+        .filter(|(n, _)| gear_experiment::health::is_shown(n, all))
         .map(|(n, v)| (n.clone(), *v))
         .collect();
     out.push(("res.na4".into(), na4));

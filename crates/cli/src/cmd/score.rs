@@ -85,13 +85,7 @@ pub fn report(
         }
         for sr in &s.records.shafts {
             for (z, recs) in &sr.gears {
-                let find = |hi: &str| {
-                    d.indicators.iter().find(|i| {
-                        i.indicator.shaft == sr.shaft
-                            && i.indicator.teeth == Some(*z)
-                            && i.indicator.hi == hi
-                    })
-                };
+                let find = |hi: &str| d.gear_indicator(&sr.shaft, *z, hi);
                 let gear = recs
                     .first()
                     .map(|r| r.gear.gear.clone())
