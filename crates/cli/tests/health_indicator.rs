@@ -93,13 +93,17 @@ fn fit_then_score_gives_one_row_per_file_block_and_gear() {
     let idler24 = rows.iter().filter(|r| r["teeth"] == 24).count();
     assert_eq!(idler24, 6);
     assert_eq!(v["localisation"].as_array().unwrap().len(), 1);
-    // Same speed as the training file: no warning.
-    assert_eq!(
-        v["warnings"].as_array().unwrap().len(),
-        0,
-        "{}",
-        v["warnings"]
+    // Same speed as the training file: no speed warning. One recording behind σ: the
+    // Student-t bound has no degrees of freedom (alarm_threshold(1, K) = ∞), so the file cannot
+    // alarm, and the one warning says so rather than leaving `alarm = false` unexplained.
+    let w = v["warnings"].as_array().unwrap();
+    assert_eq!(w.len(), 1, "{w:?}");
+    let w = w[0].as_str().unwrap();
+    assert!(
+        w.contains("helical2_30hz_High_1_clip.zip") && w.contains("cannot alarm"),
+        "{w}"
     );
+    assert_eq!(v["localisation"][0]["alarm"], false);
 }
 
 #[test]
@@ -111,7 +115,13 @@ fn scoring_at_another_speed_than_the_training_warns_per_shaft() {
     let (ok, v) = score(&model, &file);
     assert!(ok, "{v}");
     let w = v["warnings"].as_array().unwrap();
-    assert_eq!(w.len(), 3, "{w:?}");
+    // Three speed warnings and the one-recording threshold warning.
+    assert_eq!(w.len(), 4, "{w:?}");
+    assert!(
+        w.iter()
+            .any(|x| x.as_str().unwrap().contains("cannot alarm")),
+        "{w:?}"
+    );
     for shaft in ["input", "idler", "output"] {
         assert!(
             w.iter().any(|x| x
@@ -288,14 +298,29 @@ fn manifest_fit_and_score_keep_conditions_apart_and_bound_alarms_by_the_training
         }
         assert!(["healthy", "gear", "other"].contains(&l["kind"].as_str().unwrap()));
     }
-    // Each file against its own speed group: no speed warning. The one warning says that the
-    // third file is a training file (in-sample σ).
-    let w = v["warnings"].as_array().unwrap();
-    assert_eq!(w.len(), 1, "{w:?}");
-    let w = w[0].as_str().unwrap();
-    assert!(
-        w.contains("helical1_30hz_High_1_clip.zip") && w.contains("a training file"),
-        "{w}"
+    // Each file against its own speed group: no speed warning. One warning says that the third
+    // file is a training file (in-sample σ); one per file says that two training recordings
+    // put the alarm threshold at 101.4σ (checked against its closed form below).
+    let w: Vec<&str> = v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_str().unwrap())
+        .collect();
+    assert_eq!(w.len(), 4, "{w:?}");
+    assert_eq!(
+        w.iter()
+            .filter(|x| x.contains("helical1_30hz_High_1_clip.zip") && x.contains("a training file"))
+            .count(),
+        1,
+        "{w:?}"
+    );
+    assert_eq!(
+        w.iter()
+            .filter(|x| x.contains("the alarm threshold is 101.4σ") && x.contains("only 2"))
+            .count(),
+        3,
+        "{w:?}"
     );
     // The regression guard of the PHM09 study on the clips. Two training recordings: the alarm
     // threshold is the Student-t bound with one degree of freedom (closed form, the Cauchy

@@ -280,6 +280,42 @@ pub fn file_threshold(indicators: &[FileIndicator]) -> f64 {
     alarm_threshold(f, alarm.len())
 }
 
+/// Fewest training recordings behind a file calibration below which a file's alarm threshold
+/// is called out: for 13 indicators the bound is 7.2σ with 4 recordings, 13σ with 3, 101σ
+/// with 2, and none exists with 1 ([`alarm_threshold`]).
+const FEW_RECORDINGS: usize = 4;
+
+/// A warning when the file's alarm threshold rests on fewer than [`FEW_RECORDINGS`] healthy
+/// training recordings: the threshold is then so high (or infinite) that a clear fault may not
+/// alarm, and a user reading `alarm = false` must know why.
+fn threshold_warning(file: &str, indicators: &[FileIndicator], threshold: f64) -> Option<String> {
+    let alarm: Vec<&FileIndicator> = indicators
+        .iter()
+        .filter(|i| i.indicator.hi != "images")
+        .collect();
+    if alarm.is_empty() || alarm.iter().any(|i| i.calibration == "block") {
+        return None;
+    }
+    let f = alarm.iter().map(|i| i.n_training_files).min().unwrap_or(0);
+    if f >= FEW_RECORDINGS {
+        return None;
+    }
+    let with_more = alarm_threshold(FEW_RECORDINGS, alarm.len());
+    Some(if threshold.is_finite() {
+        format!(
+            "{file}: the alarm threshold is {threshold:.1}σ because only {f} healthy training \
+             recording(s) stand behind σ (with {FEW_RECORDINGS} it would be {with_more:.1}σ): \
+             fit on more healthy recordings per condition"
+        )
+    } else {
+        format!(
+            "{file}: this file cannot alarm: only {f} healthy training recording(s) stand behind \
+             σ and nothing bounds a new recording from fewer than 2 (with {FEW_RECORDINGS} the \
+             threshold would be {with_more:.1}σ): fit on more healthy recordings per condition"
+        )
+    })
+}
+
 /// Scores one file against its label's nearest-speed references and localises it. HIs that
 /// the set lacks for a gear (a version-1 set has no own-orders or shaft-order models) are
 /// skipped.
@@ -371,7 +407,11 @@ pub fn diagnose(set: &ModelSet, f: &FileRecords) -> Result<FileDiagnosis> {
         return Err(Error::NoModel(format!("{}: nothing to score", f.file)));
     }
     let ind: Vec<Indicator> = indicators.iter().map(|i| i.indicator.clone()).collect();
-    let localisation = localise_at(&f.file, &ind, &shafts, file_threshold(&indicators));
+    let threshold = file_threshold(&indicators);
+    if let Some(w) = threshold_warning(&f.file, &indicators, threshold) {
+        warnings.push(w);
+    }
+    let localisation = localise_at(&f.file, &ind, &shafts, threshold);
     Ok(FileDiagnosis {
         indicators,
         localisation,
