@@ -269,15 +269,25 @@ impl FileDiagnosis {
 /// and `K` = their number; [`ALARM_SIGMA`] when one of them has no file calibration (a
 /// version-1 model).
 pub fn file_threshold(indicators: &[FileIndicator]) -> f64 {
+    match alarm_recordings(indicators) {
+        Some((f, k)) => alarm_threshold(f, k),
+        None => ALARM_SIGMA,
+    }
+}
+
+/// `(F, K)` of a file's alarm indicators (every HI but `images`): the fewest training
+/// recordings behind one of their file calibrations, and their number; `None` without file
+/// calibrations (a version-1 model) or alarm indicators.
+fn alarm_recordings(indicators: &[FileIndicator]) -> Option<(usize, usize)> {
     let alarm: Vec<&FileIndicator> = indicators
         .iter()
         .filter(|i| i.indicator.hi != "images")
         .collect();
     if alarm.is_empty() || alarm.iter().any(|i| i.calibration == "block") {
-        return ALARM_SIGMA;
+        return None;
     }
     let f = alarm.iter().map(|i| i.n_training_files).min().unwrap_or(0);
-    alarm_threshold(f, alarm.len())
+    Some((f, alarm.len()))
 }
 
 /// Fewest training recordings behind a file calibration below which a file's alarm threshold
@@ -289,18 +299,11 @@ const FEW_RECORDINGS: usize = 4;
 /// training recordings: the threshold is then so high (or infinite) that a clear fault may not
 /// alarm, and a user reading `alarm = false` must know why.
 fn threshold_warning(file: &str, indicators: &[FileIndicator], threshold: f64) -> Option<String> {
-    let alarm: Vec<&FileIndicator> = indicators
-        .iter()
-        .filter(|i| i.indicator.hi != "images")
-        .collect();
-    if alarm.is_empty() || alarm.iter().any(|i| i.calibration == "block") {
-        return None;
-    }
-    let f = alarm.iter().map(|i| i.n_training_files).min().unwrap_or(0);
+    let (f, k) = alarm_recordings(indicators)?;
     if f >= FEW_RECORDINGS {
         return None;
     }
-    let with_more = alarm_threshold(FEW_RECORDINGS, alarm.len());
+    let with_more = alarm_threshold(FEW_RECORDINGS, k);
     Some(if threshold.is_finite() {
         format!(
             "{file}: the alarm threshold is {threshold:.1}σ because only {f} healthy training \
