@@ -188,6 +188,17 @@ fn a_campaign_analyses_the_sensor_channel() {
     std::fs::write(dir.join("unit.csv"), UNIT_FRF).unwrap();
     let path = "\"simulation.transmission.enabled\" = true\n\"simulation.transmission.frf_file\" = \"unit.csv\"";
     let on_sensor = campaign(&dir, "casing", "casing", path);
+    // Keep the records of the sensor run: the casing channel is kept next to the five
+    // wheel-centre arrays.
+    let text = std::fs::read_to_string(&on_sensor).unwrap();
+    std::fs::write(
+        &on_sensor,
+        text.replace(
+            "channel = \"casing\"",
+            "channel = \"casing\"\nkeep_records = true",
+        ),
+    )
+    .unwrap();
     let on_vertical = campaign(&dir, "vertical", "vertical", path);
     let a = gearlab(&[
         "experiment",
@@ -205,6 +216,29 @@ fn a_campaign_analyses_the_sensor_channel() {
         "--json",
     ]);
     assert!(b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
+    let records = dir.join("a/records");
+    let mut kept = Vec::new();
+    for e in walk(&records) {
+        let name = e.file_name().unwrap().to_string_lossy().to_string();
+        if let Some(stem) = name.strip_suffix(".casing.npy") {
+            kept.push(e.with_file_name(format!("{stem}.vertical.npy")));
+            let casing = order_tracking::io::npy::read_f64(&e).unwrap();
+            let vertical =
+                order_tracking::io::npy::read_f64(e.with_file_name(format!("{stem}.vertical.npy")))
+                    .unwrap();
+            let peak = vertical.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert_eq!(casing.len(), vertical.len());
+            assert!(
+                casing
+                    .iter()
+                    .zip(&vertical)
+                    .all(|(c, v)| (c - v).abs() <= 1e-9 * peak),
+                "{name}: the unit FRF's sensor channel differs from the vertical one"
+            );
+        }
+    }
+    // 4 healthy + 1 MT records, each with its casing channel.
+    assert_eq!(kept.len(), 5, "{kept:?}");
     let (ta, tb) = (table(&a), table(&b));
     assert_eq!(ta.len(), 2, "{ta:?}");
     for (ra, rb) in ta.iter().zip(&tb) {
@@ -238,4 +272,21 @@ fn a_campaign_analyses_the_sensor_channel() {
         err.contains("campaign.channel") && err.contains("the model's sensor \"casing\""),
         "{err}"
     );
+}
+
+/// Every file below `dir`.
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                todo.push(p);
+            } else {
+                out.push(p);
+            }
+        }
+    }
+    out
 }

@@ -142,12 +142,13 @@ impl TransmissionParams {
         let f = |k: &str| format!("simulation.transmission.{k}");
         if self.sensor.trim().is_empty() {
             p.push(Problem::new(f("sensor"), "must not be empty"));
-        } else if ["vertical", "horizontal", "axial", "tach"].contains(&self.sensor.as_str()) {
+        } else if RESERVED_NAMES.contains(&self.sensor.as_str()) {
             p.push(Problem::new(
                 f("sensor"),
                 format!(
-                    "{:?} is a wheel-centre channel of every record: name the sensor otherwise (e.g. \"casing\")",
-                    self.sensor
+                    "{:?} names an array every record already has (one of {}): name the sensor otherwise (e.g. \"casing\")",
+                    self.sensor,
+                    RESERVED_NAMES.join(", ")
                 ),
             ));
         } else if !self
@@ -616,6 +617,11 @@ pub struct ShaftAngles<'a> {
     pub output: &'a [f64],
 }
 
+/// Names a sensor cannot take: the arrays written next to it for every record
+/// (`<stem>.<name>.npy` by `simulate`, `records/<key>.<name>.npy` by a campaign's
+/// `keep_records`), which it would overwrite.
+pub const RESERVED_NAMES: [&str; 6] = ["vertical", "horizontal", "axial", "tach", "pulses", "gms"];
+
 /// The sensor signal, g: the path applied to the wheel-centre accelerations (vertical,
 /// horizontal, axial, in g, at `fs_hz`), plus the tones at the shaft angles and the broadband
 /// noise (drawn from `seed`). A measured FRF ([`TransmissionParams::frf`]) is added to the
@@ -784,6 +790,22 @@ mod tests {
             noise_rms_g: -1.0,
             ..TransmissionParams::default()
         };
+        // Reference: the arrays `simulate` writes per record (`<stem>.<name>.npy`); a sensor
+        // of one of those names would overwrite it.
+        for name in ["tach", "pulses", "gms"] {
+            let q = TransmissionParams {
+                enabled: true,
+                sensor: name.into(),
+                ..TransmissionParams::default()
+            };
+            let mut w = Vec::new();
+            q.collect_problems(50_000.0, &mut w);
+            assert!(
+                w.iter()
+                    .any(|x| x.field == "simulation.transmission.sensor"),
+                "{name}: {w:?}"
+            );
+        }
         let mut v = Vec::new();
         p.collect_problems(50_000.0, &mut v);
         let keys: Vec<_> = v.iter().map(|x| x.field.as_str()).collect();

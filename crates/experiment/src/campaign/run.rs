@@ -161,7 +161,13 @@ pub fn compute_case(
             ("tach", &rec.tach),
             ("pulses", &rec.pulse_times_s),
         ];
-        for (name, d) in data {
+        // The casing sensor too, when the transmission path is on (its name cannot be one of
+        // the five above: `gear_dynamics::sensor::RESERVED_NAMES`).
+        let sensor = rec
+            .sensor
+            .as_ref()
+            .map(|s| (s.name.as_str(), s.acceleration_g.as_slice()));
+        for (name, d) in data.into_iter().chain(sensor) {
             let rel = format!("records/{}.{name}.npy", case.key());
             out.write(&rel, &order_tracking::io::npy::encode_f64(d))?;
             record_files.push(rel);
