@@ -166,15 +166,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         return run_manifest(&args, &m, ctx);
     }
     let rig = load_rig(&args.rig)?;
-    let shaft = args
-        .shaft
-        .clone()
-        .unwrap_or_else(|| rig.default_shaft_name().to_string());
-    let teeth_on_shaft = rig
-        .shafts
-        .get(&shaft)
-        .map(|s| s.gear_teeth.clone())
-        .ok_or_else(|| anyhow!("rig {} has no shaft {shaft:?}", rig.name))?;
+    let (shaft, teeth_on_shaft) = shaft_and_teeth(&args, &rig)?;
     let gears: Vec<u32> = if args.gear.is_empty() {
         teeth_on_shaft.clone()
     } else {
@@ -410,19 +402,25 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     ))
 }
 
-/// The file-level, condition-aware evaluation from a manifest.
-fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Report> {
-    let rig = load_rig(&args.rig)?;
-    let shafts: Vec<String> = rig.shafts.keys().cloned().collect();
+/// The evaluated shaft (`--shaft`, else the rig's default) and the tooth counts of its gears.
+fn shaft_and_teeth(args: &Args, rig: &order_tracking::Rig) -> anyhow::Result<(String, Vec<u32>)> {
     let shaft = args
         .shaft
         .clone()
         .unwrap_or_else(|| rig.default_shaft_name().to_string());
-    let teeth_on_shaft = rig
+    let teeth = rig
         .shafts
         .get(&shaft)
         .map(|s| s.gear_teeth.clone())
         .ok_or_else(|| anyhow!("rig {} has no shaft {shaft:?}", rig.name))?;
+    Ok((shaft, teeth))
+}
+
+/// The file-level, condition-aware evaluation from a manifest.
+fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Report> {
+    let rig = load_rig(&args.rig)?;
+    let shafts: Vec<String> = rig.shafts.keys().cloned().collect();
+    let (shaft, teeth_on_shaft) = shaft_and_teeth(args, &rig)?;
     let gear = match args.gear.as_slice() {
         [] => teeth_on_shaft.first().copied().unwrap_or(0),
         [z] if teeth_on_shaft.contains(z) => *z,
