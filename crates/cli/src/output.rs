@@ -111,29 +111,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Writes a CSV table atomically to a path the user named (a file, not a name derived from
-/// input: use [`csv_in`] for those): a header line and rows of numbers.
-#[allow(dead_code)] // kept for the path-named writers of fit/score/evaluate
-pub fn write_csv(
-    path: &Path,
-    header: &[&str],
-    rows: impl IntoIterator<Item = Vec<f64>>,
-) -> anyhow::Result<()> {
-    let file = gear_experiment::write::AtomicFile::create(path)?;
-    let mut w = csv::Writer::from_writer(file);
-    w.write_record(header)
-        .with_context(|| format!("writing {}", path.display()))?;
-    for row in rows {
-        w.write_record(row.iter().map(|v| format!("{v:e}")))
-            .with_context(|| format!("writing {}", path.display()))?;
-    }
-    let file = w
-        .into_inner()
-        .map_err(|e| anyhow::anyhow!("writing {}: {}", path.display(), e.error()))?;
-    file.commit()?;
-    Ok(())
-}
-
 /// Writes a JSON value atomically, pretty-printed.
 pub fn write_json(path: &Path, value: &serde_json::Value) -> anyhow::Result<()> {
     let s = serde_json::to_string_pretty(value)?;
