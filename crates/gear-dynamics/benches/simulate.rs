@@ -3,9 +3,9 @@
 //! (the modal exponential integrator, `modal_step_s` = 3 µs, order 2: the step at which the
 //! first 30 GM harmonics have converged to < 1 %, see tests/convergence.rs). The realtime
 //! factor is simulated seconds (1 s recorded + 0.25 s transient) per wall second:
-//! 1.25 / median. `..._all` has every model addition on: pitch deviations (default), tip relief
-//! and crowning on both wheels, and the transmission path to a casing sensor with two modes,
-//! shaft and bearing tones and broadband noise. `..._MT_path_only` / `..._MT_off_path`: the missing
+//! 1.25 / median. `..._all` has every model addition on: off-path (tip-corner) contact, pitch
+//! deviations (default), tip relief and crowning on both wheels, and the transmission path to a
+//! casing sensor with two modes, shaft and bearing tones and broadband noise. `..._MT_path_only` / `..._MT_off_path`: the missing
 //! tooth at 30 rps without and with the tip-corner contact off the path of contact.
 //! `..._ml_dataset` has the settings of `configs/ml-dataset.toml` (0.3 % speed fluctuation, 20 dB SNR).
 
@@ -56,6 +56,39 @@ fn bench(c: &mut Criterion) {
         b.iter(|| simulate(&model, &bt3, &ml, &RunInfo::default()).expect("simulate"))
     });
     // Everything on.
+    let (mesh, all) = everything_on(&stiffness, &cat, &sim);
+    g.bench_function("paper_helical_1s_45rps_BT3_all", |b| {
+        b.iter(|| simulate(&model, &mesh, &all, &RunInfo::default()).expect("simulate"))
+    });
+    // Contact off the path of contact (tip corners) on and off, MT at 30 rps (where the next
+    // tooth after the gap engages early).
+    for off_path in [false, true] {
+        let sp = StiffnessParams {
+            off_path_contact: off_path,
+            ..stiffness.clone()
+        };
+        let mesh = TabulatedMesh::new(&pair, &sp, cat.get("MT").expect("MT")).expect("mesh");
+        let at30 = SimulationParams {
+            speed_rps: 30.0,
+            ..sim.clone()
+        };
+        let tag = if off_path { "off_path" } else { "path_only" };
+        g.bench_function(format!("paper_helical_1s_30rps_MT_{tag}"), |b| {
+            b.iter(|| simulate(&model, &mesh, &at30, &RunInfo::default()).expect("simulate"))
+        });
+    }
+    g.finish();
+}
+
+/// The BT3 mesh and simulation settings with every model addition on: off-path (tip-corner)
+/// contact, pitch deviations (default), tip relief and crowning on both wheels, and the
+/// transmission path to a casing sensor with two modes, shaft and bearing tones and broadband
+/// noise.
+fn everything_on(
+    stiffness: &StiffnessParams,
+    cat: &FaultCatalogue,
+    sim: &SimulationParams,
+) -> (TabulatedMesh, SimulationParams) {
     let mut modified = GearPairParams::paper_rig();
     for (m, start_deg) in [
         (&mut modified.pinion_modification, 30.0),
@@ -66,8 +99,11 @@ fn bench(c: &mut Criterion) {
         m.crowning_um = 5.0;
     }
     let modified = modified.check().expect("modified rig");
-    let mesh =
-        TabulatedMesh::new(&modified, &stiffness, cat.get("BT3").expect("BT3")).expect("mesh");
+    let sp = StiffnessParams {
+        off_path_contact: true,
+        ..stiffness.clone()
+    };
+    let mesh = TabulatedMesh::new(&modified, &sp, cat.get("BT3").expect("BT3")).expect("mesh");
     let mode = |f: f64, gv: f64, gh: f64| PathMode {
         frequency_hz: f,
         damping_ratio: 0.04,
@@ -93,27 +129,7 @@ fn bench(c: &mut Criterion) {
         },
         ..sim.clone()
     };
-    g.bench_function("paper_helical_1s_45rps_BT3_all", |b| {
-        b.iter(|| simulate(&model, &mesh, &all, &RunInfo::default()).expect("simulate"))
-    });
-    // Contact off the path of contact (tip corners) on and off, MT at 30 rps (where the next
-    // tooth after the gap engages early).
-    for off_path in [false, true] {
-        let sp = StiffnessParams {
-            off_path_contact: off_path,
-            ..stiffness.clone()
-        };
-        let mesh = TabulatedMesh::new(&pair, &sp, cat.get("MT").expect("MT")).expect("mesh");
-        let at30 = SimulationParams {
-            speed_rps: 30.0,
-            ..sim.clone()
-        };
-        let tag = if off_path { "off_path" } else { "path_only" };
-        g.bench_function(format!("paper_helical_1s_30rps_MT_{tag}"), |b| {
-            b.iter(|| simulate(&model, &mesh, &at30, &RunInfo::default()).expect("simulate"))
-        });
-    }
-    g.finish();
+    (mesh, all)
 }
 
 /// CPU time of the benchmark thread (Linux `/proc/thread-self/stat`, utime + stime, in clock
@@ -182,7 +198,8 @@ impl Measurement for ThreadCpu {
     }
 }
 
-/// `simulate_cpu`: the healthy and the ml-dataset records of [`bench`] in thread CPU time.
+/// `simulate_cpu`: the healthy, ml-dataset, MT (path only / off-path) and everything-on records of
+/// [`bench`] in thread CPU time.
 fn bench_cpu(c: &mut Criterion<ThreadCpu>) {
     let pair = GearPairParams::paper_rig().check().expect("paper rig");
     let geom = PairGeometry::from_pair(&pair).expect("geometry");
@@ -211,6 +228,28 @@ fn bench_cpu(c: &mut Criterion<ThreadCpu>) {
     });
     g.bench_function("paper_helical_1s_45rps_BT3_ml_dataset", |b| {
         b.iter(|| simulate(&model, &bt3, &ml, &RunInfo::default()).expect("simulate"))
+    });
+    // The off-path contact's cost in CPU time (the wall-time pair of `bench` on a shared
+    // machine measures the load): MT at 30 rps without and with it.
+    for off_path in [false, true] {
+        let sp = StiffnessParams {
+            off_path_contact: off_path,
+            ..stiffness.clone()
+        };
+        let mesh = TabulatedMesh::new(&pair, &sp, cat.get("MT").expect("MT")).expect("mesh");
+        let at30 = SimulationParams {
+            speed_rps: 30.0,
+            ..sim.clone()
+        };
+        let tag = if off_path { "off_path" } else { "path_only" };
+        g.bench_function(format!("paper_helical_1s_30rps_MT_{tag}"), |b| {
+            b.iter(|| simulate(&model, &mesh, &at30, &RunInfo::default()).expect("simulate"))
+        });
+    }
+    // Everything on (as `bench`'s `..._BT3_all`).
+    let (mesh, all) = everything_on(&stiffness, &cat, &sim);
+    g.bench_function("paper_helical_1s_45rps_BT3_all", |b| {
+        b.iter(|| simulate(&model, &mesh, &all, &RunInfo::default()).expect("simulate"))
     });
     g.finish();
 }

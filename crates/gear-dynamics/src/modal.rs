@@ -347,8 +347,13 @@ struct Solver<'r, 'a> {
     ebar: [f64; 2],
     d_s: [f64; 2],
     buf: Vec<SliceContact>,
-    /// Off-path candidates at the current node (not in the moments).
+    /// Off-path candidates at the current node (not in the moments): every candidate whose
+    /// no-load separation is below `off_reach`.
     off: Vec<SliceContact>,
+    /// The reach of `off`, m (−∞: not listed yet at this node).
+    off_reach: f64,
+    /// The mesh's bound on |z| of its slices, m.
+    z_abs: f64,
     newton_iterations: u64,
     contact_loads: u64,
     moment_evals: u64,
@@ -421,22 +426,48 @@ impl Solver<'_, '_> {
     /// in the buffer; the flag says so).
     fn moments(&mut self, s: f64) -> (MeshMoments, bool) {
         self.moment_evals += 1;
-        match self.rhs.mesh.moments_and_off_path(s, &mut self.off) {
-            Some(m) => (m, false),
+        match self.rhs.mesh.moments(s) {
+            Some(m) => {
+                // The off-path candidates are listed on demand ([`Self::ensure_off`]).
+                self.off.clear();
+                self.off_reach = f64::NEG_INFINITY;
+                (m, false)
+            }
             None => {
                 self.load_contacts(s);
                 self.off.clear();
                 self.off
                     .extend(self.buf.iter().filter(|c| c.off_path).copied());
+                self.off_reach = f64::INFINITY;
                 (MeshMoments::from_contacts(&self.buf), true)
             }
         }
+    }
+
+    /// Makes `off` hold every off-path candidate at `s` that can be closed at deflections `d`:
+    /// a candidate closes only where d₀ + z d₁ exceeds its separation, and d₀ + |d₁| max|z|
+    /// bounds that over the face, so the candidates beyond that reach stay open and are not
+    /// listed (with 5 % headroom, so that the next iterates rarely need a new list). The closed
+    /// set, and the order in which it is summed, are those of the whole list.
+    fn ensure_off(&mut self, s: f64, m: &MeshMoments, d: [f64; 2]) {
+        let need = d[0]
+            + if d[1] == 0.0 {
+                0.0
+            } else {
+                d[1].abs() * self.z_abs
+            };
+        if need <= self.off_reach {
+            return;
+        }
+        let want = need + 0.05 * need.abs() + 1e-9;
+        self.off_reach = self.rhs.mesh.off_path_below(s, m, want, &mut self.off);
     }
 
     /// The mesh at `s` and known deflections `d`.
     fn mesh_at(&mut self, s: f64, d: [f64; 2]) -> MeshAt {
         let (m, loaded) = self.moments(s);
         if !self.rhs.unilateral || m.all_closed(d[0], d[1]) {
+            self.ensure_off(s, &m, d);
             let (mt, k_off, _) = with_off_path(&m, &self.off, d);
             return self.mesh_departure(&mt, m.k + k_off, d);
         }
@@ -464,6 +495,7 @@ impl Solver<'_, '_> {
         let mut prev = (0usize, 0.0);
         for _ in 0..16 {
             let Some(d) = closed else { break };
+            self.ensure_off(s, &m, d);
             let (mt, k_off, n) = with_off_path(&m, &self.off, d);
             if (n, k_off) == prev {
                 if !self.rhs.unilateral || m.all_closed(d[0], d[1]) {
@@ -567,6 +599,8 @@ pub fn run(
         d_s,
         buf: Vec::with_capacity(256),
         off: Vec::with_capacity(64),
+        off_reach: f64::NEG_INFINITY,
+        z_abs: rhs.mesh.max_abs_z_m(),
         newton_iterations: 0,
         contact_loads: 0,
         moment_evals: 0,

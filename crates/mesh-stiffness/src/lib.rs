@@ -198,6 +198,30 @@ pub trait MeshModel: Send + Sync {
         self.moments(s)
     }
 
+    /// An upper bound on |z| of every contact and candidate the model lists, m (∞: unknown), so
+    /// that d₀ + |d₁| · this bounds every slice's deflection d₀ + z d₁.
+    fn max_abs_z_m(&self) -> f64 {
+        f64::INFINITY
+    }
+
+    /// The off-path candidates at `s` of [`MeshModel::moments_and_off_path`] (`m`: the moments
+    /// at `s`) whose whole no-load separation is below `reach_m`, in the same order: a candidate
+    /// closes only where the deflection exceeds its separation, so while every deflection stays
+    /// below the reach the short list closes exactly the candidates the whole list would.
+    /// Clears `out` first; returns the reach up to which the list is complete (∞: it holds
+    /// every candidate). Default: every candidate, ∞.
+    fn off_path_below(
+        &self,
+        s: f64,
+        m: &MeshMoments,
+        reach_m: f64,
+        out: &mut Vec<SliceContact>,
+    ) -> f64 {
+        let _ = (m, reach_m);
+        self.moments_and_off_path(s, out);
+        f64::INFINITY
+    }
+
     /// Mesh positions in `[s0, s1)` where the stiffness jumps strongly (a fault entering or
     /// leaving contact), so that an adaptive solver can stop on them. Default: none.
     fn discontinuities(&self, s0: f64, s1: f64) -> Vec<f64> {

@@ -341,6 +341,8 @@ pub struct TabulatedMesh {
     name: String,
     model_name: String,
     teeth: (u32, u32),
+    /// 1 / z_p, 1 / z_g.
+    inv_teeth: (f64, f64),
     eps_alpha: f64,
     eps_beta: f64,
     slice_width_m: f64,
@@ -418,6 +420,21 @@ fn ffloor(x: f64) -> f64 {
 #[inline]
 fn fceil(x: f64) -> f64 {
     -ffloor(-x)
+}
+
+/// n mod z in 0..z (`n.rem_euclid(z)`) for |n| < 2^50 and 0 < z < 2^20, from the float
+/// quotient corrected exactly: the two integer divisions per evaluation were a visible share
+/// of the hot paths.
+#[inline]
+fn rem_teeth(n: i64, z: usize, inv_z: f64) -> usize {
+    let z = z as i64;
+    let mut r = n - ffloor(n as f64 * inv_z) as i64 * z;
+    if r < 0 {
+        r += z;
+    } else if r >= z {
+        r -= z;
+    }
+    r as usize
 }
 
 fn gcd(a: u64, b: u64) -> u64 {
@@ -714,6 +731,7 @@ impl TabulatedMesh {
             name: model.name().to_string(),
             model_name: model.name().to_string(),
             teeth: (zp, zg),
+            inv_teeth: (1.0 / f64::from(zp), 1.0 / f64::from(zg)),
             eps_alpha,
             eps_beta: slices.total_lag_cycles(),
             slice_width_m: slices.width_m,
@@ -1102,8 +1120,8 @@ impl TabulatedMesh {
         let n_lo = ffloor(s - self.lag0 - self.eps_alpha - self.eps_beta - half) as i64;
         let (zp, zg) = (self.teeth.0 as usize, self.teeth.1 as usize);
         // Tooth indices n mod z, stepped along n without a division per pair.
-        let mut tp = n_lo.rem_euclid(zp as i64) as usize;
-        let mut tg = n_lo.rem_euclid(zg as i64) as usize;
+        let mut tp = rem_teeth(n_lo, zp, self.inv_teeth.0);
+        let mut tg = rem_teeth(n_lo, zg, self.inv_teeth.1);
         let per = self.last;
         for n in n_lo..=n_hi {
             let (this_p, this_g) = (tp, tg);
@@ -1353,16 +1371,28 @@ impl MeshModel for TabulatedMesh {
         out.clear();
         let m = self.moments_at(s);
         if self.off.is_some() {
-            let e =
-                if self.error_coupling == ErrorCoupling::Equivalent && self.has_errors && m.k > 0.0
-                {
-                    m.ke / m.k
-                } else {
-                    0.0
-                };
-            self.off_path_contacts(s, e, out);
+            self.off_path_contacts(s, self.off_path_mean_error(&m), out);
         }
         Some(m)
+    }
+
+    fn max_abs_z_m(&self) -> f64 {
+        TabulatedMesh::max_abs_z_m(self)
+    }
+
+    fn off_path_below(
+        &self,
+        s: f64,
+        m: &MeshMoments,
+        reach_m: f64,
+        out: &mut Vec<SliceContact>,
+    ) -> f64 {
+        out.clear();
+        if self.off.is_none() {
+            return f64::INFINITY;
+        }
+        self.off_path_contacts_below(s, self.off_path_mean_error(m), reach_m, out);
+        reach_m
     }
 
     fn stiffness(&self, s: f64) -> f64 {
@@ -1383,6 +1413,17 @@ impl MeshModel for TabulatedMesh {
 }
 
 impl TabulatedMesh {
+    /// The mean separation the off-path candidates add to their gaps (equivalent coupling:
+    /// the stiffness-weighted mean of the slices on the path in `m`; else 0).
+    #[inline]
+    fn off_path_mean_error(&self, m: &MeshMoments) -> f64 {
+        if self.error_coupling == ErrorCoupling::Equivalent && self.has_errors && m.k > 0.0 {
+            m.ke / m.k
+        } else {
+            0.0
+        }
+    }
+
     /// Whether the mesh lists off-path (tip-corner) candidates (`off_path_contact`).
     pub fn has_off_path_contact(&self) -> bool {
         self.off.is_some()
@@ -1406,10 +1447,92 @@ impl TabulatedMesh {
     /// separation of the slices on the path) or plus the pair's own separation at the corner and
     /// the crowning (per-slice coupling). Nothing without off-path contact.
     pub fn off_path_contacts(&self, s: f64, e_mean: f64, out: &mut Vec<SliceContact>) {
+        // The slice-by-slice loop for every pair (the reference the fast path is tested on).
+        self.off_path_list(s, e_mean, f64::INFINITY, false, out);
+    }
+
+    /// Largest |z_j| of the slices, m: every contact and candidate has d₀ + z d₁ ≤ d₀ + this · |d₁|.
+    pub fn max_abs_z_m(&self) -> f64 {
+        self.z_m.iter().fold(0.0, |m, z| m.max(z.abs()))
+    }
+
+    /// Pushes slice j's candidate at corner `c` (the slice's contact point at roll position u,
+    /// `e` the separation added to the corner gap) when it is beyond the corner, within the
+    /// corner's table, below `reach_m` and partly off the path (as
+    /// [`Self::off_path_contacts_below`]'s general loop does for an intact pair).
+    #[inline(always)]
+    fn push_corner(
+        &self,
+        c: &Corner,
+        j: usize,
+        u: f64,
+        e: f64,
+        reach_m: f64,
+        out: &mut Vec<SliceContact>,
+    ) {
+        let half = 0.5 * self.lag_step;
+        let (du, inside) = if c.start {
+            let tol = if c.u <= 0.0 { half } else { 0.0 };
+            (c.u - u, u < c.u + tol)
+        } else {
+            let tol = if c.u >= self.eps_alpha { half } else { 0.0 };
+            (u - c.u, u > c.u - tol)
+        };
+        if !inside {
+            return;
+        }
+        let Some(g) = c.table.at(du) else {
+            return;
+        };
+        let sep = g + e;
+        if sep.is_nan() || sep >= reach_m {
+            return;
+        }
+        let a = (u * self.inv_lag_step + 0.5)
+            .min((self.eps_alpha - u) * self.inv_lag_step + 0.5)
+            .clamp(0.0, 1.0);
+        let share = 1.0 - a * a * (3.0 - 2.0 * a);
+        if share <= 0.0 {
+            return;
+        }
+        out.push(SliceContact {
+            stiffness_n_per_m: c.k * share,
+            z_m: self.z_m[j],
+            error_m: sep,
+            off_path: true,
+        });
+    }
+
+    /// [`Self::off_path_contacts`] restricted to the candidates whose whole no-load separation
+    /// is below `reach_m`: exactly that list with the others left out, in the same order. A
+    /// candidate closes only where d₀ + z d₁ exceeds its separation, so for deflections that
+    /// stay below `reach_m` over the face the short list closes the same candidates. The tip
+    /// corner tables bound how far beyond a corner the gap can still be below the reach
+    /// ([`CornerTable::reach_du`]), so the slices farther out are never visited.
+    pub fn off_path_contacts_below(
+        &self,
+        s: f64,
+        e_mean: f64,
+        reach_m: f64,
+        out: &mut Vec<SliceContact>,
+    ) {
+        self.off_path_list(s, e_mean, reach_m, true, out);
+    }
+
+    /// [`Self::off_path_contacts_below`], with the intact pairs' direct slice ranges when
+    /// `fast_ok` (else every pair goes through the slice-by-slice loop).
+    fn off_path_list(
+        &self,
+        s: f64,
+        e_mean: f64,
+        reach_m: f64,
+        fast_ok: bool,
+        out: &mut Vec<SliceContact>,
+    ) {
         let Some(op) = self.off.as_ref() else {
             return;
         };
-        if !s.is_finite() {
+        if !s.is_finite() || reach_m.is_nan() {
             return;
         }
         let ns = self.z_m.len();
@@ -1420,22 +1543,94 @@ impl TabulatedMesh {
         let n_hi = ffloor(base - lo) as i64;
         let n_lo = fceil(base - hi - (ns - 1) as f64 * step) as i64;
         let per_slice = self.error_coupling == ErrorCoupling::PerSlice;
+        // The smallest crowning separation of any slice (≤ 0 only for a negative coefficient).
+        let crown_min = self.crown_c.min(0.0) * self.z_sums[3];
         let (zp, zg) = (i64::from(self.teeth.0), i64::from(self.teeth.1));
+        // With the equivalent coupling the intact corners' reach beyond the path is the same for
+        // every pair: found once (a binary search per pair was most of the cost).
+        let intact_reach = |i: usize, extra: f64| {
+            op.intact[i].and_then(|ci| op.corners[ci].table.reach_du(reach_m - extra))
+        };
+        let shared = (!per_slice).then(|| {
+            [
+                intact_reach(
+                    0,
+                    e_mean + op.intact[0].map_or(0.0, |c| op.corners[c].relief),
+                ),
+                intact_reach(
+                    1,
+                    e_mean + op.intact[1].map_or(0.0, |c| op.corners[c].relief),
+                ),
+            ]
+        });
+        let span = (ns - 1) as f64 * step;
+        // The intact pairs' fast path (equivalent coupling, helical, the two ends' stretches
+        // of slices apart).
+        let fast = fast_ok && shared.is_some() && step > 0.0 && self.eps_alpha > 2.0 * step;
+        let mut tp = rem_teeth(n_lo, zp as usize, self.inv_teeth.0);
+        let mut tg = rem_teeth(n_lo, zg as usize, self.inv_teeth.1);
         for n in n_lo..=n_hi {
-            let tp = n.rem_euclid(zp) as usize;
-            let tg = n.rem_euclid(zg) as usize;
-            let fault = self.fault_of(tp, tg);
+            let (this_p, this_g) = (tp, tg);
+            tp = if tp + 1 == zp as usize { 0 } else { tp + 1 };
+            tg = if tg + 1 == zg as usize { 0 } else { tg + 1 };
+            let u0 = base - n as f64;
+            let fault = self.fault_of(this_p, this_g);
+            if let (None, Some([ds, de]), true) = (fault, shared, fast) {
+                // An intact pair (slices at u0 − j step, j < ns): the slices between the gear
+                // tip corner's reach and the end of its ramp (−D_s ≤ u ≤ step/2), then those of
+                // the pinion tip corner (ε_α − step/2 ≤ u ≤ ε_α + D_e). With ε_α > step the two
+                // stretches are apart, so each slice has at most one corner (the general loop
+                // below tries both, in this order).
+                let inv = self.inv_lag_step;
+                let range = |u_hi: f64, u_lo: f64| {
+                    let ja = (fceil((u0 - u_hi) * inv).max(0.0) as usize).min(ns);
+                    let jb = ((ffloor((u0 - u_lo) * inv) + 1.0).max(0.0) as usize).min(ns);
+                    ja..jb
+                };
+                if let (Some(d), Some(ci)) = (ds, op.intact[0])
+                    && u0 >= -d
+                    && u0 - span <= half
+                {
+                    let c = &op.corners[ci];
+                    for j in range(half, op.reach.0.max(-d)) {
+                        self.push_corner(
+                            c,
+                            j,
+                            u0 - j as f64 * step,
+                            e_mean + c.relief,
+                            reach_m,
+                            out,
+                        );
+                    }
+                }
+                if let (Some(d), Some(ci)) = (de, op.intact[1])
+                    && u0 >= self.eps_alpha - half
+                    && u0 - span <= self.eps_alpha + d
+                {
+                    let c = &op.corners[ci];
+                    for j in range(op.reach.1.min(self.eps_alpha + d), self.eps_alpha - half) {
+                        self.push_corner(
+                            c,
+                            j,
+                            u0 - j as f64 * step,
+                            e_mean + c.relief,
+                            reach_m,
+                            out,
+                        );
+                    }
+                }
+                continue;
+            }
             if fault.is_some_and(|f| f.all_removed) {
                 continue;
             }
-            let u0 = base - n as f64;
             let (ep, eg): (&[[f64; 2]], &[[f64; 2]]) = if self.err_p.is_empty() {
                 (&[], &[])
             } else {
                 let per = self.last;
                 (
-                    &self.err_p[tp * per..(tp + 1) * per],
-                    &self.err_g[tg * per..(tg + 1) * per],
+                    &self.err_p[this_p * per..(this_p + 1) * per],
+                    &self.err_g[this_g * per..(this_g + 1) * per],
                 )
             };
             let err_at = |u: f64| -> f64 {
@@ -1447,55 +1642,61 @@ impl TabulatedMesh {
                     _ => 0.0,
                 }
             };
-            // The slices whose roll position may be off the path: near either end, or all of
-            // them for a damaged tooth.
+            // The separation a candidate of corner c has beyond its gap: the gap must stay
+            // below reach − this for the candidate to be listed.
+            let extra = |c: &Corner| {
+                if per_slice {
+                    err_at(c.u) + crown_min
+                } else {
+                    e_mean + c.relief
+                }
+            };
+            // The slices whose roll position may be off the path: near either end (as far out
+            // as a gap below the reach allows), or all of them for a damaged tooth.
             let j_of = |u: f64| (u0 - u) * if step > 0.0 { self.inv_lag_step } else { 0.0 };
             let ranges: [(usize, usize); 2] = if fault.is_some() || step <= 0.0 {
                 [(0, ns), (0, 0)]
             } else {
                 let clamp = |x: f64| (x.max(0.0) as usize).min(ns);
-                let start = (
-                    clamp(fceil(j_of(half))),
-                    clamp(ffloor(j_of(op.reach.0)) + 1.0),
-                );
-                let end = (
-                    clamp(fceil(j_of(op.reach.1))),
-                    clamp(ffloor(j_of(self.eps_alpha - half)) + 1.0),
-                );
+                let reach_of = |i: usize| match shared {
+                    Some(r) => r[i],
+                    None => op.intact[i].and_then(|ci| {
+                        let c = &op.corners[ci];
+                        c.table.reach_du(reach_m - extra(c))
+                    }),
+                };
+                let start = match reach_of(0) {
+                    Some(d) => (
+                        clamp(fceil(j_of(half))),
+                        clamp(ffloor(j_of(op.reach.0.max(-d))) + 1.0),
+                    ),
+                    None => (0, 0),
+                };
+                let end = match reach_of(1) {
+                    Some(d) => (
+                        clamp(fceil(j_of(op.reach.1.min(self.eps_alpha + d)))),
+                        clamp(ffloor(j_of(self.eps_alpha - half)) + 1.0),
+                    ),
+                    None => (0, 0),
+                };
                 [start, end]
             };
             for (ja, jb) in ranges {
                 for j in ja..jb {
                     let u = u0 - j as f64 * step;
-                    // Share of the slice on the path (its entry weight, as for the contacts).
-                    let on = if step > 0.0 {
-                        let a = (u * self.inv_lag_step + 0.5)
-                            .min((self.eps_alpha - u) * self.inv_lag_step + 0.5)
-                            .clamp(0.0, 1.0);
-                        a * a * (3.0 - 2.0 * a)
-                    } else if (0.0..=self.eps_alpha).contains(&u) {
-                        1.0
-                    } else {
-                        0.0
-                    };
-                    let (cs, ce, on) = match fault {
-                        None => (op.intact[0], op.intact[1], on),
+                    let (cs, ce) = match fault {
+                        None => (op.intact[0], op.intact[1]),
                         Some(fl) => {
                             let dec = |v: &[u32]| {
                                 v.get(j).and_then(|&i| i.checked_sub(1)).map(|i| i as usize)
                             };
-                            let present = fl.present(j, u.clamp(0.0, self.eps_alpha));
-                            (
-                                dec(&fl.corner_start),
-                                dec(&fl.corner_end),
-                                if present { on } else { 0.0 },
-                            )
+                            (dec(&fl.corner_start), dec(&fl.corner_end))
                         }
                     };
-                    let off_share = 1.0 - on;
-                    if off_share <= 0.0 {
-                        continue;
-                    }
+                    // The share of the slice off the path (1 − its entry weight; the whole
+                    // slice where its on-path contact point is on removed material), computed
+                    // once, when a corner candidate passes.
+                    let mut off_share: Option<f64> = None;
                     let z = self.z_m[j];
                     for ci in [cs, ce].into_iter().flatten() {
                         let c = &op.corners[ci];
@@ -1518,10 +1719,34 @@ impl TabulatedMesh {
                         } else {
                             e_mean + c.relief
                         };
+                        let sep = g + e;
+                        if sep.is_nan() || sep >= reach_m {
+                            continue;
+                        }
+                        let share = *off_share.get_or_insert_with(|| {
+                            let on = if step > 0.0 {
+                                let a = (u * self.inv_lag_step + 0.5)
+                                    .min((self.eps_alpha - u) * self.inv_lag_step + 0.5)
+                                    .clamp(0.0, 1.0);
+                                a * a * (3.0 - 2.0 * a)
+                            } else if (0.0..=self.eps_alpha).contains(&u) {
+                                1.0
+                            } else {
+                                0.0
+                            };
+                            let on = match fault {
+                                Some(fl) if !fl.present(j, u.clamp(0.0, self.eps_alpha)) => 0.0,
+                                _ => on,
+                            };
+                            1.0 - on
+                        });
+                        if share <= 0.0 {
+                            break;
+                        }
                         out.push(SliceContact {
-                            stiffness_n_per_m: c.k * off_share,
+                            stiffness_n_per_m: c.k * share,
                             z_m: z,
-                            error_m: g + e,
+                            error_m: sep,
                             off_path: true,
                         });
                     }
@@ -1678,8 +1903,8 @@ impl TabulatedMesh {
         let base = s - self.lag0;
         let n_hi = ffloor(base + half) as i64;
         let n_lo = ffloor(base - self.eps_alpha - self.eps_beta - half) as i64;
-        let mut tp = n_lo.rem_euclid(zp as i64) as usize;
-        let mut tg = n_lo.rem_euclid(zg as i64) as usize;
+        let mut tp = rem_teeth(n_lo, zp, self.inv_teeth.0);
+        let mut tg = rem_teeth(n_lo, zg, self.inv_teeth.1);
         let dz = if ns > 1 {
             self.z_m[1] - self.z_m[0]
         } else {
@@ -1977,5 +2202,30 @@ impl TabulatedMesh {
         out.sort_by(f64::total_cmp);
         out.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rem_teeth_is_the_euclidean_remainder() {
+        // Reference: i64::rem_euclid, over negative, small and large n and the tooth counts
+        // of real wheels.
+        for z in [1usize, 2, 7, 18, 35, 97, 150, 1000] {
+            let inv = 1.0 / z as f64;
+            let big = 1i64 << 49;
+            for n in (-3000..3000)
+                .chain(big - 3000..big)
+                .chain(-big..-big + 3000)
+            {
+                assert_eq!(
+                    rem_teeth(n, z, inv),
+                    n.rem_euclid(z as i64) as usize,
+                    "{n} mod {z}"
+                );
+            }
+        }
     }
 }

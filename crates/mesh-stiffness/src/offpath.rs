@@ -104,6 +104,12 @@ pub fn corner_separation_m(
 pub(crate) struct CornerTable {
     /// (g_i, g_{i+1} − g_i) per interval, m.
     g: Vec<[f64; 2]>,
+    /// Per gap level k Δg (k = 0..=[`GAP_LEVELS`]), the number of nodes i whose suffix minimum
+    /// min_{k ≥ i} g_k is below it: where the gap can still fall below a given value, looked up
+    /// in O(1) ([`Self::reach_du`]).
+    below: Vec<u32>,
+    /// 1 / Δg, 1/m.
+    inv_dg: f64,
     inv_h: f64,
     /// Window length, cycles (the table covers [0, window]).
     pub(crate) window: f64,
@@ -111,6 +117,20 @@ pub(crate) struct CornerTable {
 
 /// Intervals of a corner table.
 const CORNER_POINTS: usize = 192;
+
+/// Gap levels of a corner table's reach lookup (up to the table's cap).
+const GAP_LEVELS: usize = 512;
+
+/// ⌈x⌉ as an index for x > 0 (saturating for huge x).
+#[inline]
+fn fceil_usize(x: f64) -> usize {
+    let t = x as usize;
+    if (t as f64) < x {
+        t.saturating_add(1)
+    } else {
+        t
+    }
+}
 
 impl CornerTable {
     /// The table of the corner of wheel `corner` at radius `r_t`, meeting the line of action at
@@ -158,11 +178,44 @@ impl CornerTable {
         let vals: Vec<f64> = (0..=CORNER_POINTS)
             .map(|i| g_at(i as f64 * h).unwrap_or(cap_m).max(0.0))
             .collect();
+        let mut suffix_min = vals.clone();
+        for i in (0..suffix_min.len().saturating_sub(1)).rev() {
+            suffix_min[i] = suffix_min[i].min(suffix_min[i + 1]);
+        }
+        let dg = cap_m / GAP_LEVELS as f64;
+        let below = (0..=GAP_LEVELS)
+            .map(|k| suffix_min.partition_point(|&g| g < k as f64 * dg) as u32)
+            .collect();
         Some(Self {
             g: vals.windows(2).map(|w| [w[0], w[1] - w[0]]).collect(),
+            below,
+            inv_dg: 1.0 / dg,
             inv_h: 1.0 / h,
             window,
         })
+    }
+
+    /// A bound D on the roll distance at which the gap can be below `gap_m`: [`Self::at`]`(Δu)`
+    /// < `gap_m` only for Δu < D (None: nowhere in the window). The interpolated gap on
+    /// interval i is ≥ min(g_i, g_{i+1}), so D is the upper end of the last interval with a node
+    /// below `gap_m` (rounded up to the next gap level, so it is an over-estimate), plus one
+    /// interval against rounding in the interval index.
+    #[inline]
+    pub(crate) fn reach_du(&self, gap_m: f64) -> Option<f64> {
+        // The gaps are ≥ 0: nothing is below a gap ≤ 0 (or NaN).
+        if gap_m.is_nan() || gap_m <= 0.0 {
+            return None;
+        }
+        // Nodes i with suffix_min[i] < gap form a prefix 0..n, n ≤ below[k] for gap ≤ k Δg.
+        let k = fceil_usize(gap_m * self.inv_dg);
+        let n = match self.below.get(k) {
+            Some(&n) => n as usize,
+            None => self.g.len() + 1,
+        };
+        if n == 0 {
+            return None;
+        }
+        Some((n + 1) as f64 / self.inv_h)
     }
 
     /// The separation at Δu (clamped to ≥ 0), m; None beyond the window.

@@ -344,3 +344,59 @@ fn moments_exclude_the_candidates_and_contacts_flag_them() {
     }
     assert!(seen > 0);
 }
+
+#[test]
+fn candidates_below_a_reach_are_the_whole_list_without_the_farther_ones() {
+    // Reference: the whole candidate list (`off_path_contacts`, every candidate up to the
+    // table cap) with the candidates whose separation is ≥ the reach removed, order kept. The
+    // short list (`off_path_contacts_below`, which skips the slices the corner tables put out
+    // of reach) must equal it element for element, for intact, broken, chipped and missing
+    // teeth, both error couplings, with and without tip relief and crowning, and reaches from
+    // below every gap to beyond the cap.
+    let cat = FaultCatalogue::embedded().unwrap();
+    let mut modified = GearPairParams::paper_rig();
+    for (m, start_deg) in [
+        (&mut modified.pinion_modification, 30.0),
+        (&mut modified.gear_modification, 25.0),
+    ] {
+        m.tip_relief_um = 8.0;
+        m.tip_relief_start_roll_deg = Some(start_deg);
+        m.crowning_um = 4.0;
+    }
+    let pairs = [
+        GearPairParams::paper_rig().check().unwrap(),
+        modified.check().unwrap(),
+    ];
+    let mut checked = 0usize;
+    for pair in &pairs {
+        for coupling in [
+            mesh_stiffness::ErrorCoupling::Equivalent,
+            mesh_stiffness::ErrorCoupling::PerSlice,
+        ] {
+            let sp = StiffnessParams {
+                off_path_contact: true,
+                error_coupling: coupling,
+                ..StiffnessParams::default()
+            };
+            for state in ["healthy", "CT2", "BT3", "BT6", "MT"] {
+                let mesh = TabulatedMesh::new(pair, &sp, cat.get(state).unwrap()).unwrap();
+                let (mut all, mut short) = (Vec::new(), Vec::new());
+                for i in 0..700 {
+                    let s = -2.0 + i as f64 * 0.0531;
+                    let e_mean = 1e-6 * ((i % 7) as f64 - 3.0);
+                    all.clear();
+                    mesh.off_path_contacts(s, e_mean, &mut all);
+                    for reach in [-1e-5, 0.0, 2e-7, 1e-6, 2.5e-6, 8e-6, 3e-5, 1.0] {
+                        short.clear();
+                        mesh.off_path_contacts_below(s, e_mean, reach, &mut short);
+                        let want: Vec<SliceContact> =
+                            all.iter().filter(|c| c.error_m < reach).copied().collect();
+                        assert_eq!(short, want, "{state} {coupling:?} s {s} reach {reach}");
+                        checked += want.len();
+                    }
+                }
+            }
+        }
+    }
+    assert!(checked > 10_000, "too few candidates compared: {checked}");
+}

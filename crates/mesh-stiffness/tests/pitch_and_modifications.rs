@@ -212,3 +212,122 @@ fn crowning_is_its_amount_at_the_face_ends_and_zero_at_the_centre() {
         assert!((c.error_m - want).abs() < 1e-18, "z {}", c.z_m);
     }
 }
+
+/// The flank of a standard wheel (no profile shift) in tooth coordinates (x along the tooth
+/// axis, y across it) at radius r: polar angle θ(r) = π/(2z) + inv α₀ − inv α(r),
+/// cos α(r) = r_b / r (the involute's polar form; the BGU model builds its profile the same way).
+fn flank_xy(z: f64, alpha0: f64, rb: f64, r: f64) -> (f64, f64) {
+    let inv = |a: f64| a.tan() - a;
+    let th = std::f64::consts::PI / (2.0 * z) + inv(alpha0) - inv((rb / r).acos());
+    (r * th.cos(), r * th.sin())
+}
+
+/// The flank radius whose tooth-axis coordinate is x (bisection; x grows with r).
+fn radius_at_x(z: f64, alpha0: f64, rb: f64, ra: f64, x: f64) -> f64 {
+    let (mut lo, mut hi) = (rb, ra * 1.01);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if flank_xy(z, alpha0, rb, mid).0 < x {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+#[test]
+fn tip_relief_matches_the_bgu_models_relief_formula_as_a_separation() {
+    // Reference: the tip relief of the public BGU (PHM-BGU, Ben-Gurion University) spur gear
+    // model, "A novel hybrid and publicly available model for spur gear vibrations based on an
+    // efficient dynamic model" (repository PHM-BGU/public_dynamic_model_for_gear_vibrations,
+    // genHealthyToothProfile / genTipRelief): in tooth coordinates the flank y(x) is replaced
+    // beyond the edge x_e = x_tip − x_R by
+    //   linear:    y = y_e − (y_R / x_R)(x − x_e),
+    //   parabolic: the parabola in x through (x_e, y_e) with the involute's slope there and
+    //              through (x_tip, y_e − y_R).
+    // Only the formula is used (written here from the description). The material it removes,
+    // measured along the flank normal (Δy / √(1 + y′²)), at each point's roll distance
+    // d = √(r² − r_b²), is compared with our relief (modification.rs) of the same start (the
+    // edge's roll distance) and the same amount at the tip: C_a x (linear) or C_a x²
+    // (parabolic), x the share of the relief's roll length. The spur rig's pinion (18 teeth,
+    // m 3, 20°); y_R chosen so that 20 µm is removed across y at the tip, x_R = 1 mm (the BGU
+    // default).
+    let mut params = GearPairParams::paper_rig();
+    params.helix_angle_deg = 0.0;
+    let pair = params.check().unwrap();
+    let w = pair.pinion();
+    let (z, a0, rb, ra) = (
+        f64::from(w.teeth),
+        pair.normal_pressure_angle_rad(),
+        w.base_radius_m,
+        w.tip_radius_m,
+    );
+    let (x_t, y_t) = flank_xy(z, a0, rb, ra);
+    let x_r = 1e-3;
+    let x_e = x_t - x_r;
+    let r_e = radius_at_x(z, a0, rb, ra, x_e);
+    let y_e = flank_xy(z, a0, rb, r_e).1;
+    let y_r = (y_e - y_t) + 20e-6;
+    // The involute's slope at the edge (central difference in r).
+    let slope = |r: f64| {
+        let h = 1e-9;
+        let (x1, y1) = flank_xy(z, a0, rb, r - h);
+        let (x2, y2) = flank_xy(z, a0, rb, r + h);
+        (y2 - y1) / (x2 - x1)
+    };
+    let s_e = slope(r_e);
+    // Parabola y = c2 x² + c1 x + c0: y(x_e) = y_e, y′(x_e) = s_e, y(x_t) = y_e − y_R.
+    let dx = x_t - x_e;
+    let c2 = (-y_r - s_e * dx) / (dx * dx);
+    let parab = |x: f64| y_e + s_e * (x - x_e) + c2 * (x - x_e) * (x - x_e);
+    let linear = |x: f64| y_e - y_r / x_r * (x - x_e);
+    let d_e = (r_e * r_e - rb * rb).sqrt();
+    let d_a = (ra * ra - rb * rb).sqrt();
+    for (shape, relieved) in [
+        (ReliefShape::Parabolic, &parab as &dyn Fn(f64) -> f64),
+        (ReliefShape::Linear, &linear as &dyn Fn(f64) -> f64),
+    ] {
+        // The BGU removal (normal depth) along the roll distance.
+        let bgu = |x: f64| {
+            let r = radius_at_x(z, a0, rb, ra, x);
+            let dy = flank_xy(z, a0, rb, r).1 - relieved(x);
+            let sl = slope(r);
+            ((r * r - rb * rb).sqrt(), dy / (1.0 + sl * sl).sqrt())
+        };
+        let (_, tip_depth) = bgu(x_t);
+        let mut m = params.pinion_modification;
+        m.tip_relief_um = tip_depth * 1e6;
+        m.tip_relief_shape = shape;
+        m.tip_relief_start_roll_deg = Some((d_e / rb).to_degrees());
+        let mut worst: f64 = 0.0;
+        for i in 0..=40 {
+            let x = x_e + dx * i as f64 / 40.0;
+            let (d, depth) = bgu(x);
+            let ours = m.relief_at(w, d);
+            worst = worst.max((ours - depth).abs());
+        }
+        let rel = worst / tip_depth;
+        println!(
+            "{shape:?}: BGU tip depth {:.2} µm over roll {:.2}–{:.2} mm; ours within {:.2} µm \
+             ({:.1} % of the tip amount)",
+            tip_depth * 1e6,
+            d_e * 1e3,
+            d_a * 1e3,
+            worst * 1e6,
+            rel * 100.0
+        );
+        // Same start, same tip amount. Parabolic: both tangent to the involute at the start,
+        // and the parabola in x and the parabola in roll distance agree within 2 % of the
+        // amount (measured 0.8 %, 0.13 µm of 17.3 µm). Linear: the BGU line is a chord of the
+        // flank in tooth coordinates, so its depth also holds the involute's own curvature
+        // over x_R (the flank bulges above the chord): in the middle of the zone it removes
+        // far more than the linear-in-roll relief of ISO 21771 (measured 62 % of the amount,
+        // 10.7 µm). The two definitions of a "linear" relief differ; docs/model.md says so.
+        match shape {
+            ReliefShape::Parabolic => assert!(rel < 0.02, "{shape:?}: {rel}"),
+            ReliefShape::Linear => assert!(rel > 0.3 && rel < 1.0, "{shape:?}: {rel}"),
+        }
+        assert!((tip_depth - 20e-6 / (1.0 + slope(ra).powi(2)).sqrt()).abs() < 1e-9);
+    }
+}
