@@ -385,10 +385,10 @@ pub struct FileOutcome {
 
 impl FileOutcome {
     /// The evidence ratio of the candidate gear against the other evidence
-    /// ([`crate::localise::evidence_ratio`], positive where the rule names the gear above
-    /// threshold); `-∞` without a candidate gear.
+    /// ([`crate::localise::evidence_ratio`], positive exactly where the rule names the gear);
+    /// `-∞` without a candidate gear.
     pub fn gear_margin(&self) -> f64 {
-        crate::localise::evidence_ratio(self.localisation.gear_sigma, self.localisation.other_sigma)
+        self.localisation.evidence_ratio
     }
 }
 

@@ -70,8 +70,8 @@ pub use hi::{
     TraditionalHi, image_periods, indicator_for, own_harmonic,
 };
 pub use localise::{
-    ALARM_SIGMA, FALSE_ALARM_RATE, Indicator, Kind, Localisation, alarm_threshold, evidence_ratio,
-    localise, localise_at,
+    ALARM_SIGMA, COEXISTING_WEIGHT, FALSE_ALARM_RATE, Indicator, Kind, Localisation,
+    alarm_threshold, evidence_ratio, localise, localise_at,
 };
 pub use models::{GearScore, ModelSet};
 

@@ -14,25 +14,32 @@
 //! 2. **Gear evidence.** A gear that owns some orders is judged by its *own-orders* HI alone
 //!    ([`crate::hi::OwnOrdersHi`]: segments about gearmesh harmonics no shaft-mate shares, and
 //!    in them only orders where no other shaft's synchronous content lands; on the PHM09
-//!    idler, the 24-tooth gear by the odd multiples of 24, orders not divisible by 3). A gear
-//!    that owns no order (the idler's 48-tooth gear: every multiple of 48 is one of 24; the
-//!    input pinion: every input order is an idler image, the idler turning at a third of its
-//!    speed) is judged by its sensitive HI, but only when every own-orders HI of the rig stays
-//!    below the threshold (shared orders that moved with another gear's own orders are that
-//!    gear's). The candidate is the gear with the largest own-orders σ if that exceeds the
-//!    threshold, else the gear without own orders with the largest sensitive σ.
-//! 3. **Other evidence**: the own-orders HI of every other gear (a tooth fault puts its energy
-//!    at its own gear's orders; a new build or a bearing fault moves the others too) and the
-//!    shaft-order HI ([`ShaftOrdersHi`]) of every *other* shaft (unbalance, a bent or
+//!    idler, the 24-tooth gear by the odd multiples of 24, orders not divisible by 3), against
+//!    its own healthy calibration. The candidate is the gear with the largest own-orders σ. A
+//!    gear that owns no order (the idler's 48-tooth gear: every multiple of 48 is one of 24;
+//!    the input pinion: every input order is an idler image) is never named: nothing tells it
+//!    from its shaft-mates and the other shafts. Only when no gear of the file has an
+//!    own-orders HI (a version-1 model) is the candidate the gear with the largest sensitive σ.
+//! 3. **Other anomalies**: the own-orders HI of every other gear (a tooth fault puts its
+//!    energy at its own gear's orders; a new build or a bearing fault moves the others too)
+//!    and the shaft-order HI ([`ShaftOrdersHi`]) of every *other* shaft (unbalance, a bent or
 //!    misaligned shaft live at that shaft's low orders). The candidate's own shaft's low
 //!    orders are no evidence against it (a tooth impact is broadband and reaches them), and
 //!    neither are its image orders: an impact once per revolution raises every order of its
-//!    shaft, the images included.
-//! 4. **Kind**: `healthy` without alarm; `gear` when the candidate's evidence exceeds the
-//!    threshold and every other evidence (the gear is named); `other` otherwise (the anomaly
-//!    does not sit where a fault of one gear puts it). The *evidence ratio*
-//!    `ln(max(gear, 1) / max(other, 1))` (σ below 1 count as no evidence) is positive exactly
-//!    when the gear is named above threshold; evaluations rank files by it.
+//!    shaft, the images included. Those above the threshold are listed
+//!    ([`Localisation::other_anomalies`]) whatever the kind.
+//! 4. **Coexisting faults.** With `g` the candidate's σ, `o` the largest other evidence and
+//!    `T` the threshold, the *evidence ratio*
+//!    `e = ln(max(g, 1)/T) − β·max(0, ln(max(o, 1)/T))`, `β` = [`COEXISTING_WEIGHT`] = ½:
+//!    the gear's excess over the threshold (in log σ) must exceed half the excess of the
+//!    largest other anomaly. Evidence below the threshold is no anomaly and never counts
+//!    against the gear; `β = 1` would let any larger anomaly elsewhere silence the gear (a
+//!    gear fault next to a bent shaft is then `other`), `β = 0` would name the gear whatever
+//!    moved elsewhere (a rebuild that moves the gear's own orders a little next to a large
+//!    shaft fault is then `gear`).
+//! 5. **Kind**: `healthy` without alarm; `gear` when `e > 0` (the gear is named, the other
+//!    anomalies listed beside it); `other` otherwise (the anomaly does not sit where a fault
+//!    of one gear puts it). Evaluations rank files by `e`.
 //!
 //! [`ShaftOrdersHi`]: crate::hi::ShaftOrdersHi
 
@@ -64,12 +71,24 @@ pub fn alarm_threshold(n_files: usize, n_indicators: usize) -> f64 {
     (1.0 + 1.0 / f).sqrt() * crate::stats::t_quantile(1.0 - FALSE_ALARM_RATE / k, f - 1.0)
 }
 
-/// Evidence ratio `ln(max(gear, 1) / max(other, 1))` of a candidate gear's σ against the
-/// largest other evidence (σ below 1 are no evidence); `-∞` without a candidate.
-pub fn evidence_ratio(gear_sigma: Option<f64>, other_sigma: f64) -> f64 {
+/// Weight `β` of another anomaly's excess over the threshold against a gear's
+/// ([`evidence_ratio`]): ½, the middle on the log scale between "any larger anomaly elsewhere
+/// silences the gear" (1) and "anomalies elsewhere are ignored" (0).
+pub const COEXISTING_WEIGHT: f64 = 0.5;
+
+/// Evidence ratio of a candidate gear's σ `g` against the largest other evidence `o` at the
+/// alarm threshold `T`: `ln(max(g, 1)/T) − β·max(0, ln(max(o, 1)/T))` with
+/// `β` = [`COEXISTING_WEIGHT`] (σ below 1 are no evidence, other evidence below `T` no
+/// anomaly). Positive exactly when the gear is named: `g > T` and, where `o > T`,
+/// `g > T·(o/T)^β`. `-∞` without a candidate or with an infinite threshold.
+pub fn evidence_ratio(gear_sigma: Option<f64>, other_sigma: f64, threshold: f64) -> f64 {
     match gear_sigma {
-        Some(g) => g.max(1.0).ln() - other_sigma.max(1.0).ln(),
-        None => f64::NEG_INFINITY,
+        Some(g) if threshold.is_finite() && threshold > 0.0 => {
+            let t = threshold.ln();
+            let other_excess = (other_sigma.max(1.0).ln() - t).max(0.0);
+            g.max(1.0).ln() - t - COEXISTING_WEIGHT * other_excess
+        }
+        _ => f64::NEG_INFINITY,
     }
 }
 
@@ -149,13 +168,25 @@ pub struct Localisation {
     pub teeth: Option<u32>,
     /// The largest indicator of the file (the alarm statistic).
     pub sigma: f64,
-    /// Evidence of the candidate gear (own-orders σ, or sensitive σ for a gear without own
-    /// orders); `None` without a candidate.
+    /// Evidence of the candidate gear (its own-orders σ; the sensitive σ only when no gear of
+    /// the file has an own-orders HI); `None` without a candidate.
     pub gear_sigma: Option<f64>,
     /// The candidate gear (shaft, teeth), named or not.
     pub candidate: Option<(String, u32)>,
     /// The largest other evidence.
     pub other_sigma: f64,
+    /// The evidence ratio ([`evidence_ratio`]): positive exactly when the gear is named.
+    #[serde(default = "neg_infinity")]
+    pub evidence_ratio: f64,
+    /// Every other evidence above the threshold (other gears' own-orders HIs, other shafts'
+    /// shaft-order HIs), largest first: the anomalies that coexist with a named gear, or make
+    /// up an `other`.
+    #[serde(default)]
+    pub other_anomalies: Vec<Indicator>,
+}
+
+fn neg_infinity() -> f64 {
+    f64::NEG_INFINITY
 }
 
 fn get(ind: &[Indicator], shaft: &str, teeth: Option<u32>, hi: &str) -> Option<f64> {
@@ -183,49 +214,39 @@ pub fn localise_at(
         .map(|i| i.sigma)
         .fold(f64::NEG_INFINITY, f64::max);
     let alarm = sigma > threshold;
-    // Candidate among gears with own orders.
-    let mut best_own: Option<(String, u32, f64)> = None;
-    for (s, teeth) in shafts {
-        for &z in teeth {
-            if let Some(v) = get(ind, s, Some(z), "own") {
-                if best_own.as_ref().is_none_or(|b| v > b.2) {
-                    best_own = Some((s.clone(), z, v));
-                }
-            }
-        }
-    }
-    let candidate = match best_own {
-        Some(b) if b.2 > threshold => Some(b),
-        _ => {
-            // Every gear with own orders is quiet: a gear without own orders may carry it.
-            let mut best: Option<(String, u32, f64)> = None;
-            for (s, teeth) in shafts {
-                for &z in teeth {
-                    if get(ind, s, Some(z), "own").is_some() {
-                        continue;
-                    }
-                    if let Some(v) = get(ind, s, Some(z), "sensitive") {
-                        if best.as_ref().is_none_or(|b| v > b.2) {
-                            best = Some((s.clone(), z, v));
-                        }
+    // The candidate: the gear with the largest own-orders σ; only when no gear has an
+    // own-orders HI (a version-1 model), the gear with the largest sensitive σ.
+    let largest = |hi: &str| {
+        let mut best: Option<(String, u32, f64)> = None;
+        for (s, teeth) in shafts {
+            for &z in teeth {
+                if let Some(v) = get(ind, s, Some(z), hi) {
+                    if best.as_ref().is_none_or(|b| v > b.2) {
+                        best = Some((s.clone(), z, v));
                     }
                 }
             }
-            best.or(best_own)
         }
+        best
     };
-    let other_sigma = ind
+    let candidate = largest("own").or_else(|| largest("sensitive"));
+    let mut others: Vec<&Indicator> = ind
         .iter()
         .filter(|i| match (&candidate, i.teeth) {
             (Some((s, z, _)), Some(t)) => i.hi == "own" && !(&i.shaft == s && *z == t),
             (Some((s, _, _)), None) => i.hi == "shaft_orders" && &i.shaft != s,
             _ => false,
         })
+        .collect();
+    let other_sigma = others
+        .iter()
         .map(|i| i.sigma)
         .fold(f64::NEG_INFINITY, f64::max);
-    let named = candidate
-        .as_ref()
-        .filter(|c| alarm && c.2 > threshold && c.2 > other_sigma);
+    let gear_sigma = candidate.as_ref().map(|c| c.2);
+    let evidence = evidence_ratio(gear_sigma, other_sigma, threshold);
+    others.retain(|i| i.sigma > threshold);
+    others.sort_by(|a, b| b.sigma.total_cmp(&a.sigma));
+    let named = candidate.as_ref().filter(|_| alarm && evidence > 0.0);
     let kind = match (alarm, named) {
         (false, _) => Kind::Healthy,
         (true, Some(_)) => Kind::Gear,
@@ -239,9 +260,11 @@ pub fn localise_at(
         shaft: named.map(|c| c.0.clone()),
         teeth: named.map(|c| c.1),
         sigma,
-        gear_sigma: candidate.as_ref().map(|c| c.2),
+        gear_sigma,
         candidate: candidate.map(|c| (c.0, c.1)),
         other_sigma,
+        evidence_ratio: evidence,
+        other_anomalies: others.into_iter().cloned().collect(),
     }
 }
 
@@ -267,9 +290,10 @@ mod tests {
     }
 
     /// Constructed indicator sets, one per branch of the rule (PHM09 layout: the input pinion
-    /// and the idler's 48-tooth gear own no orders).
+    /// and the idler's 48-tooth gear own no orders). Independent reference: the rule's
+    /// inequalities worked by hand at T = 5 (`ALARM_SIGMA`), β = ½.
     #[test]
-    fn the_rule_names_the_gear_whose_own_orders_moved_and_calls_other_shafts_evidence_other() {
+    fn the_rule_names_the_gear_whose_own_orders_moved_and_lists_coexisting_anomalies() {
         // `ord`: the input shaft's low orders (another shaft than the idler's); `idl`: the
         // idler's own.
         let base = |own24: f64, img24: f64, sens48: f64, ord: f64, idl: f64| {
@@ -289,12 +313,16 @@ mod tests {
         let quiet = localise("a", &base(1.0, 1.0, 1.0, 1.0, 0.0), &shafts());
         assert_eq!((quiet.alarm, quiet.kind), (false, Kind::Healthy));
         assert_eq!(quiet.threshold, ALARM_SIGMA);
+        assert!(quiet.other_anomalies.is_empty());
         // The image HI alone never raises the alarm.
         let img = localise("a", &base(1.0, 9.0, 1.0, 1.0, 0.0), &shafts());
         assert!(!img.alarm);
         let z24 = localise("b", &base(20.0, 5.0, 12.0, 1.0, 0.0), &shafts());
         assert_eq!(z24.kind, Kind::Gear);
         assert_eq!((z24.shaft.as_deref(), z24.teeth), (Some("idler"), Some(24)));
+        // Other evidence below the threshold is no anomaly: e = ln(20/5).
+        assert!((z24.evidence_ratio - 4f64.ln()).abs() < 1e-12);
+        assert!(z24.other_anomalies.is_empty());
         // Image orders above the own ones do not argue against the gear (an impact raises
         // every order of its shaft), nor do its own shaft's low orders.
         let z24b = localise("b", &base(20.0, 40.0, 12.0, 1.0, 90.0), &shafts());
@@ -302,23 +330,64 @@ mod tests {
             (z24b.kind, z24b.teeth, z24b.sigma),
             (Kind::Gear, Some(24), 90.0)
         );
-        // Shared orders alone moved: the gear that owns none of its orders.
+        // Shared orders alone moved: a gear that owns none of its orders is not named (nothing
+        // tells the 48T from the 24T there); the candidate stays the 24T, below threshold.
         let z48 = localise("c", &base(2.0, 2.0, 12.0, 1.0, 0.0), &shafts());
-        assert_eq!((z48.kind, z48.teeth), (Kind::Gear, Some(48)));
-        // Another shaft's low orders moved more than the idler's own: not a fault of one gear.
-        let other = localise("d", &base(20.0, 4.0, 12.0, 60.0, 0.0), &shafts());
+        assert_eq!((z48.alarm, z48.kind, z48.teeth), (true, Kind::Other, None));
+        assert_eq!(z48.candidate, Some(("idler".to_string(), 24)));
+        // Coexisting faults: another shaft's low orders moved three times as much as the
+        // idler's own (60σ against 20σ), yet the gear's excess ln(20/5) = 1.39 exceeds half
+        // the other's, ½·ln(60/5) = 1.24: the gear is named and the other anomaly listed.
+        let both = localise("d", &base(20.0, 4.0, 12.0, 60.0, 0.0), &shafts());
+        assert_eq!(
+            (both.kind, both.shaft.as_deref(), both.teeth),
+            (Kind::Gear, Some("idler"), Some(24))
+        );
+        assert!((both.evidence_ratio - (4f64.ln() - 0.5 * 12f64.ln())).abs() < 1e-12);
+        assert_eq!(
+            both.other_anomalies,
+            vec![ind("input", None, "shaft_orders", 60.0)]
+        );
+        // A small move of the gear's own orders next to a large anomaly elsewhere (20σ against
+        // 400σ: ln 4 < ½·ln 80) is not a fault of that gear.
+        let other = localise("e", &base(20.0, 4.0, 12.0, 400.0, 0.0), &shafts());
         assert_eq!(
             (other.alarm, other.kind, other.teeth),
             (true, Kind::Other, None)
         );
         assert_eq!(other.candidate, Some(("idler".to_string(), 24)));
-        assert!(evidence_ratio(other.gear_sigma, other.other_sigma) < 0.0);
-        assert!((evidence_ratio(z24.gear_sigma, z24.other_sigma) - 20f64.ln()).abs() < 1e-12);
+        assert!(other.evidence_ratio < 0.0);
+        assert_eq!(other.other_anomalies.len(), 1);
         // A higher threshold silences the same file.
         let hi = localise_at("b", &base(20.0, 5.0, 12.0, 1.0, 0.0), &shafts(), 25.0);
         assert_eq!(
             (hi.alarm, hi.kind, hi.threshold),
             (false, Kind::Healthy, 25.0)
+        );
+        // Without own-orders HIs (a version-1 model) the largest sensitive σ is the candidate.
+        let v1: Vec<Indicator> = base(1.0, 1.0, 30.0, 1.0, 0.0)
+            .into_iter()
+            .filter(|i| i.hi == "sensitive")
+            .collect();
+        let l = localise("f", &v1, &shafts());
+        assert_eq!((l.kind, l.teeth), (Kind::Gear, Some(48)));
+    }
+
+    #[test]
+    fn the_evidence_ratio_weighs_another_anomaly_by_half_its_excess() {
+        // Closed forms of ln(max(g,1)/T) − ½·max(0, ln(max(o,1)/T)).
+        let t = 7.0;
+        assert!((evidence_ratio(Some(14.0), 3.0, t) - 2f64.ln()).abs() < 1e-12);
+        assert!(
+            (evidence_ratio(Some(14.0), 28.0, t) - (2f64.ln() - 0.5 * 4f64.ln())).abs() < 1e-12
+        );
+        // On the boundary g = T·(o/T)^½ it is zero: g = 14, o = 28 → T·√4 = 14.
+        assert!(evidence_ratio(Some(14.0), 28.0, t).abs() < 1e-12);
+        assert!(evidence_ratio(Some(0.2), 0.1, t) < 0.0);
+        assert_eq!(evidence_ratio(None, 1.0, t), f64::NEG_INFINITY);
+        assert_eq!(
+            evidence_ratio(Some(1e3), 1.0, f64::INFINITY),
+            f64::NEG_INFINITY
         );
     }
 

@@ -44,7 +44,10 @@ pub fn localisation_json(l: &Localisation, condition: &str) -> serde_json::Value
         "file": l.file, "alarm": l.alarm, "kind": l.kind.name(), "shaft": l.shaft,
         "teeth": l.teeth, "sigma": l.sigma, "threshold": l.threshold,
         "gear_sigma": l.gear_sigma, "other_sigma": l.other_sigma,
-        "evidence_ratio": health_indicator::evidence_ratio(l.gear_sigma, l.other_sigma),
+        "evidence_ratio": l.evidence_ratio,
+        "other_anomalies": l.other_anomalies.iter().map(|i| json!({
+            "shaft": i.shaft, "teeth": i.teeth, "hi": i.hi, "sigma": i.sigma,
+        })).collect::<Vec<_>>(),
         "candidate_shaft": l.candidate.as_ref().map(|c| c.0.clone()),
         "candidate_teeth": l.candidate.as_ref().map(|c| c.1),
         "condition": condition,
@@ -126,8 +129,21 @@ pub fn report(
             (Some(sh), Some(z)) => format!(" {sh}/{z}"),
             _ => String::new(),
         };
+        let also = if l.other_anomalies.is_empty() {
+            String::new()
+        } else {
+            let list: Vec<String> = l
+                .other_anomalies
+                .iter()
+                .map(|i| match i.teeth {
+                    Some(z) => format!("{}/{z} {} {:.1}σ", i.shaft, i.hi, i.sigma),
+                    None => format!("{} {} {:.1}σ", i.shaft, i.hi, i.sigma),
+                })
+                .collect();
+            format!("; other anomalies: {}", list.join(", "))
+        };
         text.push_str(&format!(
-            "{}: alarm {} kind {}{named} (largest {:.2}σ; gear evidence {}; other {:.2}σ)\n",
+            "{}: alarm {} kind {}{named} (largest {:.2}σ; gear evidence {}; other {:.2}σ{also})\n",
             s.records.file,
             l.alarm,
             l.kind.name(),
