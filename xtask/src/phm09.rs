@@ -103,6 +103,8 @@ struct Outcome {
     gear: String,
     file_sigma: f64,
     expect_ok: bool,
+    /// Other anomalies listed beside the verdict (`other_anomalies`).
+    n_other_anomalies: usize,
 }
 
 fn parse_name(file: &str) -> Option<(u32, u32, String)> {
@@ -134,6 +136,7 @@ fn outcomes(ev: &Value) -> Vec<Outcome> {
             gear,
             file_sigma: f["file_sigma"].as_f64().unwrap_or(f64::NAN),
             expect_ok: f["expect_ok"].as_bool().unwrap_or(false),
+            n_other_anomalies: f["other_anomalies"].as_array().map_or(0, Vec::len),
         });
     }
     v
@@ -329,6 +332,14 @@ fn table(evs: &BTreeMap<(u32, &str), Value>) -> String {
                 .filter(|o| o.alarm && o.kind == "other")
                 .count(),
             other.len()
+        )
+    ));
+    let named: Vec<&&Outcome> = gear.iter().filter(|o| o.expect_ok).collect();
+    md.push_str(&format!(
+        "| gear-fault files named idler/24 with a coexisting anomaly listed | (information) | {} |\n",
+        frac(
+            named.iter().filter(|o| o.n_other_anomalies > 0).count(),
+            named.len()
         )
     ));
     for ((train, ch), ev) in evs {
