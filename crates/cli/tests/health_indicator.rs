@@ -293,8 +293,25 @@ fn manifest_fit_and_score_keep_conditions_apart_and_bound_alarms_by_the_training
     let loc = v["localisation"].as_array().unwrap();
     assert_eq!(loc.len(), 3);
     for l in loc {
-        for key in ["file", "alarm", "kind", "shaft", "teeth", "sigma"] {
+        for key in [
+            "file",
+            "alarm",
+            "kind",
+            "shaft",
+            "teeth",
+            "sigma",
+            "evidence_ratio",
+        ] {
             assert!(l.get(key).is_some(), "missing {key} in {l}");
+        }
+        // Coexisting anomalies: a list, each entry naming where it sits and its σ above the
+        // file's threshold.
+        for a in l["other_anomalies"].as_array().unwrap() {
+            assert!(a["shaft"].is_string() && a["hi"].is_string(), "{a}");
+            assert!(
+                a["sigma"].as_f64().unwrap() > l["threshold"].as_f64().unwrap(),
+                "{a}"
+            );
         }
         assert!(["healthy", "gear", "other"].contains(&l["kind"].as_str().unwrap()));
     }

@@ -73,7 +73,8 @@ pub fn alarm_threshold(n_files: usize, n_indicators: usize) -> f64 {
 
 /// Weight `β` of another anomaly's excess over the threshold against a gear's
 /// ([`evidence_ratio`]): ½, the middle on the log scale between "any larger anomaly elsewhere
-/// silences the gear" (1) and "anomalies elsewhere are ignored" (0).
+/// silences the gear" (1) and "anomalies elsewhere are ignored" (0). Not fixed a priori: it
+/// was chosen among 0, ¼, ½, ¾ and 1 on the PHM09 study (`docs/phm09-study.md`).
 pub const COEXISTING_WEIGHT: f64 = 0.5;
 
 /// Evidence ratio of a candidate gear's σ `g` against the largest other evidence `o` at the
