@@ -8,9 +8,12 @@
 //! `PYTHON` names the interpreter that creates the virtualenv (default `python3`);
 //! `GEARLAB_CI_SKIP_PYTHON=1` skips the step with a visible line.
 
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Stdio};
 use std::time::Instant;
+
+use serde_json::Value;
 
 use crate::{cargo, gearlab, root, run};
 
@@ -50,6 +53,7 @@ pub fn run_step() -> Result<(), String> {
             .args(TOOLS),
     )?;
     let exe = gearlab::build()?;
+    report_unshared_units();
     let bin_dir = venv_bin(&venv, "python")
         .parent()
         .map(Path::to_path_buf)
@@ -104,4 +108,90 @@ pub fn run_step() -> Result<(), String> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// One compilation unit as cargo's unit graph describes it, minus the profile's name (`test`
+/// and `dev` share artifacts): package, target, mode, features and the profile's settings.
+type UnitKey = (String, String, String);
+
+fn unit_graph(args: &[&str]) -> Option<BTreeMap<UnitKey, BTreeSet<String>>> {
+    let out = cargo()
+        .args(args)
+        .args(["--unit-graph", "-Z", "unstable-options"])
+        .env("RUSTC_BOOTSTRAP", "1")
+        .stderr(Stdio::null())
+        .output()
+        .ok()?;
+    if !out.status.success() {
+        return None;
+    }
+    let graph: Value = serde_json::from_slice(&out.stdout).ok()?;
+    let mut units: BTreeMap<UnitKey, BTreeSet<String>> = BTreeMap::new();
+    for u in graph["units"].as_array()? {
+        let mut profile = u["profile"].clone();
+        if let Some(p) = profile.as_object_mut() {
+            p.remove("name");
+        }
+        let key = (
+            u["pkg_id"].as_str()?.to_string(),
+            u["target"]["name"].as_str()?.to_string(),
+            u["mode"].as_str()?.to_string(),
+        );
+        units
+            .entry(key)
+            .or_default()
+            .insert(format!("{} {profile}", u["features"]));
+    }
+    Some(units)
+}
+
+/// The bindings are built by maturin as a package of their own, so cargo resolves features
+/// over their graph only; every dependency they share with the workspace but with other
+/// features (or profile settings) is compiled a second time, and with it everything above it
+/// (a syn feature rebuilt serde_derive, serde and so nearly every crate: 2 min of a cold run).
+/// `crates/python/Cargo.toml` lists the features that keep the two equal; this compares the
+/// two unit graphs (`cargo --unit-graph`, an unstable flag, hence `RUSTC_BOOTSTRAP`) and names
+/// each shared unit that differs, so a dependency update that breaks the parity is seen. A
+/// cargo that cannot print the graph gets a visible skip line.
+fn report_unshared_units() {
+    let workspace = unit_graph(&["test", "--workspace", "--no-run"]);
+    let bindings = unit_graph(&[
+        "build",
+        "-p",
+        "gearlab-python",
+        "--features",
+        "extension-module",
+        "--lib",
+    ]);
+    let (Some(workspace), Some(bindings)) = (workspace, bindings) else {
+        println!("python: unit-graph parity not checked (this cargo cannot print --unit-graph)");
+        return;
+    };
+    let shared_pkgs: BTreeSet<&str> = workspace.keys().map(|k| k.0.as_str()).collect();
+    let mut differ = Vec::new();
+    for (key, variants) in &bindings {
+        if key.0.contains("gearlab-python") || !shared_pkgs.contains(key.0.as_str()) {
+            continue; // the bindings themselves, or a package only they use (PyO3, numpy)
+        }
+        let theirs = workspace.get(key);
+        if variants.iter().any(|v| theirs.is_none_or(|t| !t.contains(v))) {
+            let name = key.0.rsplit(['/', '#']).next().unwrap_or(&key.0);
+            differ.push(format!("{name} ({}, {})", key.1, key.2));
+        }
+    }
+    if differ.is_empty() {
+        println!(
+            "python: the bindings' build shares every common unit with the test build \
+             (nothing compiled twice)"
+        );
+    } else {
+        println!(
+            "python: WARNING: {} unit(s) the bindings share with the workspace are built with \
+             other features, so they and everything above them are compiled again: {}; add the \
+             features the workspace uses to crates/python/Cargo.toml (compare `cargo tree -e \
+             features -i CRATE` for both builds)",
+            differ.len(),
+            differ.join(", ")
+        );
+    }
 }
