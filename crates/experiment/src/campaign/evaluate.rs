@@ -11,13 +11,13 @@ use std::collections::BTreeMap;
 
 use health_indicator::eval::split_groups;
 use health_indicator::{
-    CalibrationMethod, FeatureSetHi, Features, GearRef, HealthIndicator, Model, SensitiveHi,
-    TraditionalHi,
+    FeatureSetHi, Features, GearRef, HealthIndicator, SensitiveHi, TraditionalHi,
 };
 use mesh_stiffness::MeshModel;
 use serde::Serialize;
 
 use super::config::Resolved;
+use super::fit::StreamingFit;
 use super::plan::{Case, Plan, fmt_speed};
 use super::store::{self, CaseResult};
 use crate::error::{Error, Result, ResultExt};
@@ -225,6 +225,20 @@ impl Ctx<'_> {
             .collect()
     }
 
+    /// The case's JSON only (scalars, block counts; no arrays, nothing verified beyond the
+    /// hash): enough to plan the passes over the healthy records.
+    fn read_meta(&self, case: &Case) -> Result<CaseResult> {
+        let path = self.dir.join("cases").join(format!("{}.json", case.key()));
+        let meta = store::read_meta(&path)?;
+        if meta.hash != case.hash {
+            return Err(Error::Store {
+                path,
+                message: "belongs to another config (hash differs)".into(),
+            });
+        }
+        Ok(meta)
+    }
+
     fn read(&self, case: &Case) -> Result<CaseResult> {
         match store::find(self.dir, case) {
             store::Found::Current(r) => Ok(*r),
@@ -258,6 +272,16 @@ fn features_of(
                 .ctx(|| format!("{}: block {b}", rec.key))
         })
         .collect()
+}
+
+/// Raw HI of `f` under the standardisation of `fit` (before its calibration).
+fn raw(hi: &dyn HealthIndicator, fit: &StreamingFit, f: &Features) -> Result<f64> {
+    Ok(hi.raw(fit.standardised()?, f)?)
+}
+
+/// HI of `f` in σ of the calibrated `fit`.
+fn sigma(hi: &dyn HealthIndicator, fit: &StreamingFit, f: &Features) -> Result<f64> {
+    Ok(hi.score(fit.model()?, f)?)
 }
 
 /// Streams the evaluation of every group of the campaign stored in `dir`, writing
@@ -415,6 +439,12 @@ impl Manifest {
 /// revolution, any length) best matches `signal` (one revolution, any length) in the least
 /// squares sense: both are resampled to `signal`'s length and compared after removing their
 /// means. `None` when either is empty.
+///
+/// The shift maximises the circular cross-correlation `c_s = Σ_i a_i b_{(i+s) mod n}` of the
+/// centred curves. Its `n` values come from one FFT product, `c = IDFT(conj(A)·B)`
+/// (O(n log n)); the shifts whose FFT value is within rounding of the largest are then
+/// evaluated directly (O(n) each) and the first largest is taken, so the result is the one
+/// the direct O(n²) search over every shift gives.
 pub fn align_rev(reference: &[f64], signal: &[f64]) -> Option<f64> {
     let n = signal.len();
     if n == 0 || reference.is_empty() {
@@ -431,17 +461,71 @@ pub fn align_rev(reference: &[f64], signal: &[f64]) -> Option<f64> {
         .collect();
     let mr = rs.iter().sum::<f64>() / n as f64;
     let ms = signal.iter().sum::<f64>() / n as f64;
+    let a: Vec<f64> = rs.iter().map(|r| r - mr).collect();
+    let b: Vec<f64> = signal.iter().map(|s| s - ms).collect();
     // Maximising the cross-correlation minimises the squared difference of equal-energy curves.
+    let direct = |shift: usize| -> f64 { (0..n).map(|i| a[i] * b[(i + shift) % n]).sum() };
+    let candidates: Vec<usize> = match circular_correlation(&a, &b) {
+        Some(c) => {
+            let top = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            // Both the FFT's and the direct sum's rounding are far below 1e-9 of the
+            // Cauchy–Schwarz bound ‖a‖‖b‖ on |c_s|.
+            let norm = |x: &[f64]| x.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let tol = 1e-9 * norm(&a) * norm(&b);
+            let near: Vec<usize> = (0..n).filter(|&s| c[s] >= top - tol).collect();
+            if near.is_empty() {
+                (0..n).collect()
+            } else {
+                near
+            }
+        }
+        None => (0..n).collect(),
+    };
     let mut best = (f64::NEG_INFINITY, 0usize);
-    for shift in 0..n {
-        let c: f64 = (0..n)
-            .map(|i| (rs[i] - mr) * (signal[(i + shift) % n] - ms))
-            .sum();
+    for shift in candidates {
+        let c = direct(shift);
         if c > best.0 {
             best = (c, shift);
         }
     }
     Some(best.1 as f64 / n as f64)
+}
+
+/// `c_s = Σ_i a_i b_{(i+s) mod n}` for every `s` by FFT (`a`, `b` of equal length); `None` if
+/// the transform cannot be planned for these lengths.
+fn circular_correlation(a: &[f64], b: &[f64]) -> Option<Vec<f64>> {
+    let n = a.len();
+    if b.len() != n {
+        return None;
+    }
+    let mut planner = realfft::RealFftPlanner::<f64>::new();
+    let fwd = planner.plan_fft_forward(n);
+    let inv = planner.plan_fft_inverse(n);
+    let spectrum = |x: &[f64]| {
+        let mut input = x.to_vec();
+        let mut out = fwd.make_output_vec();
+        fwd.process(&mut input, &mut out).ok().map(|()| out)
+    };
+    let fa = spectrum(a)?;
+    let mut fb = spectrum(b)?;
+    for (y, x) in fb.iter_mut().zip(&fa) {
+        *y *= x.conj();
+    }
+    // The DC term (and the Nyquist term for even n) of a real signal's spectrum is real.
+    if let Some(first) = fb.first_mut() {
+        first.im = 0.0;
+    }
+    if n % 2 == 0
+        && let Some(last) = fb.last_mut()
+    {
+        last.im = 0.0;
+    }
+    let mut c = inv.make_output_vec();
+    inv.process(&mut fb, &mut c).ok()?;
+    // realfft's inverse is unnormalised: it returns n times the IDFT.
+    let scale = 1.0 / n as f64;
+    c.iter_mut().for_each(|v| *v *= scale);
+    Some(c)
 }
 
 fn csv_err(e: csv::Error) -> Error {
@@ -484,40 +568,60 @@ fn evaluate_group(
     let loaded = v.loaded(&r.origin, &r.catalogue)?;
     let catalogue = &loaded.catalogue;
 
-    // Pass 1: the healthy records, split by record, fitted.
-    let mut healthy: Vec<Block> = Vec::new();
+    // The split, by record, from the stored block counts (the case files' JSON only).
+    let healthy_cases = ctx.cases(variant, speed_i, healthy_i);
     let mut max_order = usize::MAX;
     let mut samples_per_rev = 0usize;
-    for case in ctx.cases(variant, speed_i, healthy_i) {
-        let rec = ctx.read(&case)?;
-        max_order = max_order.min(rec.samples_per_rev / 2);
-        samples_per_rev = rec.samples_per_rev;
-        healthy.extend(features_of(&rec, &gear, fs, nominal_gear_hz)?);
+    let mut with_blocks: Vec<(usize, usize)> = Vec::new(); // (case index, blocks)
+    for (i, case) in healthy_cases.iter().enumerate() {
+        let meta = ctx.read_meta(case)?;
+        max_order = max_order.min(meta.samples_per_rev / 2);
+        samples_per_rev = meta.samples_per_rev;
+        if !meta.revolutions.is_empty() {
+            with_blocks.push((i, meta.revolutions.len()));
+        }
     }
-    let groups_of: Vec<String> = healthy.iter().map(|x| format!("r{}", x.0)).collect();
-    let split = split_groups(&groups_of, 1.0 - c.train_fraction, c.seed)?;
-    let train: Vec<Features> = split.train.iter().map(|&i| healthy[i].2.clone()).collect();
-    let train_groups: Vec<String> = split.train.iter().map(|&i| groups_of[i].clone()).collect();
-    let his = detectors(&c.detectors);
-    let models: Vec<Model> = his
+    // One label per record with blocks: the same distinct groups, so the same split, as one
+    // label per block (`split_groups` splits the distinct labels).
+    let groups_of: Vec<String> = with_blocks
         .iter()
-        .map(|(name, hi)| {
-            hi.fit_grouped(&train, CalibrationMethod::LeaveOneOut, Some(&train_groups))
-                .ctx(|| {
-                    format!(
-                        "fitting the {name} detector on the healthy records of {label} at {} rps",
-                        fmt_speed(speed)
-                    )
-                })
-        })
-        .collect::<Result<_>>()?;
-    let test: Vec<usize> = split.test.clone();
-    let score = |f: &Features| -> Result<Vec<f64>> {
-        his.iter()
-            .zip(&models)
-            .map(|((_, hi), m)| Ok(hi.score(m, f)?))
-            .collect()
+        .map(|&(i, _)| format!("r{}", healthy_cases[i].record))
+        .collect();
+    let split = split_groups(&groups_of, 1.0 - c.train_fraction, c.seed)?;
+    let mut is_test = vec![false; healthy_cases.len()];
+    for &t in &split.test {
+        is_test[with_blocks[t].0] = true;
+    }
+    let n_train_blocks: usize = split.train.iter().map(|&t| with_blocks[t].1).sum();
+    let train_cases: Vec<&Case> = split
+        .train
+        .iter()
+        .map(|&t| &healthy_cases[with_blocks[t].0])
+        .collect();
+    drop(groups_of);
+    let his = detectors(&c.detectors);
+    let fit_ctx = |name: &str| {
+        format!(
+            "fitting the {name} detector on the healthy records of {label} at {} rps",
+            fmt_speed(speed)
+        )
     };
+    // Mean and spread passes over the training records (the calibration pass is the healthy
+    // state's pass below, which also writes their features).
+    let mut fits: Vec<StreamingFit> = his.iter().map(|_| StreamingFit::new()).collect();
+    for _pass in 0..2 {
+        for case in &train_cases {
+            let rec = ctx.read(case)?;
+            for (_, _, f) in features_of(&rec, &gear, fs, nominal_gear_hz)? {
+                for ((name, hi), fit) in his.iter().zip(&mut fits) {
+                    fit.add(hi.as_ref(), &f).ctx(|| fit_ctx(name))?;
+                }
+            }
+        }
+        for ((name, _), fit) in his.iter().zip(&mut fits) {
+            fit.next_pass().ctx(|| fit_ctx(name))?;
+        }
+    }
 
     let fig_max = ((0.45 * fs / nominal_gear_hz) as usize).min(max_order);
     let pts_per_cycle = 16usize;
@@ -563,8 +667,13 @@ fn evaluate_group(
         let mut spectra = 0usize;
         let mut all_rms = Vec::new();
         let mut all_kurt = Vec::new();
-        for case in ctx.cases(variant, speed_i, state_i) {
-            let rec = ctx.read(&case)?;
+        let state_cases = if is_healthy {
+            healthy_cases.clone()
+        } else {
+            ctx.cases(variant, speed_i, state_i)
+        };
+        for (case_i, case) in state_cases.iter().enumerate() {
+            let rec = ctx.read(case)?;
             if data.first_sa.is_none() {
                 data.first_sa = rec.sa.first().cloned();
                 if !rec.gms_sa_n_per_m.is_empty() {
@@ -616,20 +725,34 @@ fn evaluate_group(
             }
             if !is_healthy {
                 for (_, _, f) in &blocks {
-                    for (k, v) in score(f)?.into_iter().enumerate() {
-                        sig[k].push(v);
+                    for (k, ((_, hi), fit)) in his.iter().zip(&fits).enumerate() {
+                        sig[k].push(sigma(hi.as_ref(), fit, f)?);
+                    }
+                }
+            } else if is_test[case_i] {
+                // Raw HIs: the calibration is known at the end of this pass.
+                for (_, _, f) in &blocks {
+                    for (k, ((_, hi), fit)) in his.iter().zip(&fits).enumerate() {
+                        sig[k].push(raw(hi.as_ref(), fit, f)?);
+                    }
+                }
+            } else {
+                for (_, _, f) in &blocks {
+                    for ((name, hi), fit) in his.iter().zip(&mut fits) {
+                        fit.add(hi.as_ref(), f).ctx(|| fit_ctx(name))?;
                     }
                 }
             }
         }
         if is_healthy {
-            for &i in &test {
-                for (k, v) in score(&healthy[i].2)?.into_iter().enumerate() {
-                    sig[k].push(v);
-                }
-            }
-            for (k, s) in sig.iter().enumerate() {
-                healthy_sorted[k] = s.clone();
+            for (k, ((name, _), fit)) in his.iter().zip(&mut fits).enumerate() {
+                fit.next_pass().ctx(|| fit_ctx(name))?;
+                let cal = &fit.model()?.calibration;
+                // As `HealthIndicator::score`: (HI − μ_HI) / σ_HI.
+                sig[k]
+                    .iter_mut()
+                    .for_each(|v| *v = (*v - cal.mean) / cal.std);
+                healthy_sorted[k] = sig[k].clone();
                 healthy_sorted[k].sort_by(f64::total_cmp);
             }
         }
@@ -699,7 +822,7 @@ fn evaluate_group(
         max_order: fig_max,
         rows,
         states,
-        n_train_blocks: train.len(),
+        n_train_blocks,
         samples_per_rev,
     })
 }
@@ -784,6 +907,78 @@ mod tests {
         let s = align_rev(&reference, &signal).unwrap_or(f64::NAN);
         assert!((s - 0.3).abs() < 2.0 / n as f64, "shift {s}");
         assert_eq!(align_rev(&[], &signal), None);
+    }
+
+    /// The direct O(n²) search `align_rev` replaced: every shift's correlation summed in full,
+    /// the first largest kept.
+    fn align_rev_direct(reference: &[f64], signal: &[f64]) -> f64 {
+        let n = signal.len();
+        let m = reference.len();
+        let rs: Vec<f64> = (0..n)
+            .map(|i| {
+                let x = i as f64 * m as f64 / n as f64;
+                let i0 = x.floor() as usize % m;
+                let fr = x - x.floor();
+                reference[i0] * (1.0 - fr) + reference[(i0 + 1) % m] * fr
+            })
+            .collect();
+        let mr = rs.iter().sum::<f64>() / n as f64;
+        let ms = signal.iter().sum::<f64>() / n as f64;
+        let mut best = (f64::NEG_INFINITY, 0usize);
+        for shift in 0..n {
+            let c: f64 = (0..n)
+                .map(|i| (rs[i] - mr) * (signal[(i + shift) % n] - ms))
+                .sum();
+            if c > best.0 {
+                best = (c, shift);
+            }
+        }
+        best.1 as f64 / n as f64
+    }
+
+    #[test]
+    fn align_rev_gives_the_direct_searchs_shift() {
+        // Reference: the direct search above, on constructed curves: a GMS-like curve (one
+        // value per mesh cycle's tooth pairs, a dip on one tooth) against noisy shifted copies
+        // of itself at lengths 256, 400 and 1000 (FFT sizes power of two and not), a healthy
+        // curve (every mesh cycle alike: near-ties between cycles), and a constant signal.
+        let mut state = 99u64;
+        let mut noise = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let z = 35.0;
+        let gms = |x: f64, dip: bool| {
+            let c = (z * x).rem_euclid(1.0);
+            let mut k = if c < 0.6 { 4.4 } else { 3.1 };
+            if dip && x.rem_euclid(1.0) < 1.0 / z {
+                k -= 1.2;
+            }
+            k
+        };
+        for &(n, shift, dip) in &[
+            (256usize, 0.3, true),
+            (400, 0.71, true),
+            (1000, 0.05, true),
+            (512, 0.4, false),
+        ] {
+            let reference: Vec<f64> = (0..560).map(|i| gms(i as f64 / 560.0, dip)).collect();
+            let signal: Vec<f64> = (0..n)
+                .map(|i| gms(i as f64 / n as f64 - shift, dip) + 0.3 * noise())
+                .collect();
+            let fast = align_rev(&reference, &signal).unwrap_or(f64::NAN);
+            assert_eq!(fast, align_rev_direct(&reference, &signal), "n {n}");
+            if dip {
+                assert!((fast - shift).abs() < 2.0 / z, "n {n}: {fast} vs {shift}");
+            }
+        }
+        let flat = vec![2.0; 128];
+        assert_eq!(
+            align_rev(&flat, &flat),
+            Some(align_rev_direct(&flat, &flat))
+        );
     }
 
     #[test]

@@ -8,6 +8,7 @@
 pub mod claims;
 pub mod config;
 pub mod evaluate;
+pub mod fit;
 pub mod plan;
 pub mod run;
 pub mod store;

@@ -157,10 +157,11 @@ pub fn is_marked_current(dir: &Path, case: &Case) -> bool {
         .is_ok_and(|m| m.format == CASE_FORMAT && m.version == CASE_VERSION && m.hash == case.hash)
 }
 
-/// Reads one case result file and its SAs, verifying the arrays' checksum.
-pub fn read_file(json: &Path) -> Result<CaseResult> {
+/// Reads one case result file without its SAs (`sa` is empty, nothing is verified beyond
+/// the format): the scalars and block counts.
+pub fn read_meta(json: &Path) -> Result<CaseResult> {
     let text = std::fs::read_to_string(json).map_err(|e| Error::io("reading", json, e))?;
-    let mut r: CaseResult = serde_json::from_str(&text).map_err(|e| Error::Store {
+    let r: CaseResult = serde_json::from_str(&text).map_err(|e| Error::Store {
         path: json.to_path_buf(),
         message: format!("not a gearlab case file: {e}"),
     })?;
@@ -173,6 +174,12 @@ pub fn read_file(json: &Path) -> Result<CaseResult> {
             ),
         });
     }
+    Ok(r)
+}
+
+/// Reads one case result file and its SAs, verifying the arrays' checksum.
+pub fn read_file(json: &Path) -> Result<CaseResult> {
+    let mut r = read_meta(json)?;
     let npy = npy_of(json);
     let bytes = std::fs::read(&npy).map_err(|e| Error::io("reading", &npy, e))?;
     let sum = format!("{:016x}", fnv1a(&bytes));

@@ -1,0 +1,3 @@
+//! Shared scaffolding of the integration tests.
+
+pub mod synthetic;
