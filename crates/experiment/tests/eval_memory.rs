@@ -13,6 +13,8 @@
 //! and a copy of the training ones) costs ≥ 10 kB per healthy block, ~9 MB more on the large
 //! store, and fails the bound.
 
+#![allow(clippy::expect_used)]
+
 // One test in this binary: the peak resident set is the process's.
 
 mod common;
