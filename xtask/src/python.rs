@@ -174,7 +174,10 @@ fn report_unshared_units() {
             continue; // the bindings themselves, or a package only they use (PyO3, numpy)
         }
         let theirs = workspace.get(key);
-        if variants.iter().any(|v| theirs.is_none_or(|t| !t.contains(v))) {
+        if variants
+            .iter()
+            .any(|v| theirs.is_none_or(|t| !t.contains(v)))
+        {
             let name = key.0.rsplit(['/', '#']).next().unwrap_or(&key.0);
             differ.push(format!("{name} ({}, {})", key.1, key.2));
         }
