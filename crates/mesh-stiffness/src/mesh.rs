@@ -1456,6 +1456,22 @@ impl TabulatedMesh {
         self.z_m.iter().fold(0.0, |m, z| m.max(z.abs()))
     }
 
+    /// How far the contact point at roll position `u` lies beyond corner `c`, in cycles, or
+    /// `None` when it is not beyond it. The half-step ramp of an intact end (a corner at 0 or
+    /// ε_α) counts as at the corner. The one test both candidate lists use.
+    #[inline(always)]
+    fn beyond_corner(&self, c: &Corner, u: f64) -> Option<f64> {
+        let half = 0.5 * self.lag_step;
+        let (du, inside) = if c.start {
+            let tol = if c.u <= 0.0 { half } else { 0.0 };
+            (c.u - u, u < c.u + tol)
+        } else {
+            let tol = if c.u >= self.eps_alpha { half } else { 0.0 };
+            (u - c.u, u > c.u - tol)
+        };
+        inside.then_some(du)
+    }
+
     /// Pushes slice j's candidate at corner `c` (the slice's contact point at roll position u,
     /// `e` the separation added to the corner gap) when it is beyond the corner, within the
     /// corner's table, below `reach_m` and partly off the path (as
@@ -1470,18 +1486,7 @@ impl TabulatedMesh {
         reach_m: f64,
         out: &mut Vec<SliceContact>,
     ) {
-        let half = 0.5 * self.lag_step;
-        let (du, inside) = if c.start {
-            let tol = if c.u <= 0.0 { half } else { 0.0 };
-            (c.u - u, u < c.u + tol)
-        } else {
-            let tol = if c.u >= self.eps_alpha { half } else { 0.0 };
-            (u - c.u, u > c.u - tol)
-        };
-        if !inside {
-            return;
-        }
-        let Some(g) = c.table.at(du) else {
+        let Some(g) = self.beyond_corner(c, u).and_then(|du| c.table.at(du)) else {
             return;
         };
         let sep = g + e;
@@ -1700,18 +1705,7 @@ impl TabulatedMesh {
                     let z = self.z_m[j];
                     for ci in [cs, ce].into_iter().flatten() {
                         let c = &op.corners[ci];
-                        // Beyond the corner (the ramp of an intact end counts as at it).
-                        let (du, inside) = if c.start {
-                            let tol = if c.u <= 0.0 { half } else { 0.0 };
-                            (c.u - u, u < c.u + tol)
-                        } else {
-                            let tol = if c.u >= self.eps_alpha { half } else { 0.0 };
-                            (u - c.u, u > c.u - tol)
-                        };
-                        if !inside {
-                            continue;
-                        }
-                        let Some(g) = c.table.at(du) else {
+                        let Some(g) = self.beyond_corner(c, u).and_then(|du| c.table.at(du)) else {
                             continue;
                         };
                         let e = if per_slice {
