@@ -435,6 +435,20 @@ impl Manifest {
     }
 }
 
+/// One revolution `reference` (any length m ≥ 1) linearly interpolated, periodically, at `n`
+/// equally spaced points.
+fn resample_periodic(reference: &[f64], n: usize) -> Vec<f64> {
+    let m = reference.len();
+    (0..n)
+        .map(|i| {
+            let x = i as f64 * m as f64 / n as f64;
+            let i0 = x.floor() as usize % m;
+            let fr = x - x.floor();
+            reference[i0] * (1.0 - fr) + reference[(i0 + 1) % m] * fr
+        })
+        .collect()
+}
+
 /// The circular shift, as a fraction of a revolution in [0, 1), at which `reference` (one
 /// revolution, any length) best matches `signal` (one revolution, any length) in the least
 /// squares sense: both are resampled to `signal`'s length and compared after removing their
@@ -450,15 +464,7 @@ pub fn align_rev(reference: &[f64], signal: &[f64]) -> Option<f64> {
     if n == 0 || reference.is_empty() {
         return None;
     }
-    let m = reference.len();
-    let rs: Vec<f64> = (0..n)
-        .map(|i| {
-            let x = i as f64 * m as f64 / n as f64;
-            let i0 = x.floor() as usize % m;
-            let fr = x - x.floor();
-            reference[i0] * (1.0 - fr) + reference[(i0 + 1) % m] * fr
-        })
-        .collect();
+    let rs = resample_periodic(reference, n);
     let mr = rs.iter().sum::<f64>() / n as f64;
     let ms = signal.iter().sum::<f64>() / n as f64;
     let a: Vec<f64> = rs.iter().map(|r| r - mr).collect();
@@ -913,15 +919,7 @@ mod tests {
     /// the first largest kept.
     fn align_rev_direct(reference: &[f64], signal: &[f64]) -> f64 {
         let n = signal.len();
-        let m = reference.len();
-        let rs: Vec<f64> = (0..n)
-            .map(|i| {
-                let x = i as f64 * m as f64 / n as f64;
-                let i0 = x.floor() as usize % m;
-                let fr = x - x.floor();
-                reference[i0] * (1.0 - fr) + reference[(i0 + 1) % m] * fr
-            })
-            .collect();
+        let rs = resample_periodic(reference, n);
         let mr = rs.iter().sum::<f64>() / n as f64;
         let ms = signal.iter().sum::<f64>() / n as f64;
         let mut best = (f64::NEG_INFINITY, 0usize);
