@@ -119,6 +119,37 @@ pub struct Layout {
     pub groups: Vec<Group>,
 }
 
+impl Layout {
+    /// Where each of the layout's features sits in `f` (indices into `f.names` and
+    /// `f.values`, in layout order). Both lists are in canonical order, so one forward scan
+    /// finds each name; a name `f` lacks is [`Error::FeatureMismatch`], naming it and what
+    /// stood in its place.
+    pub fn index_in(&self, f: &Features) -> Result<Vec<usize>> {
+        let mut index = Vec::with_capacity(self.names.len());
+        let mut cursor = 0;
+        for want in &self.names {
+            match f.names[cursor..].iter().position(|n| n == want) {
+                Some(p) => {
+                    cursor += p;
+                    index.push(cursor);
+                    cursor += 1;
+                }
+                None => {
+                    return Err(Error::FeatureMismatch {
+                        expected: want.clone(),
+                        found: f
+                            .names
+                            .get(cursor)
+                            .cloned()
+                            .unwrap_or_else(|| "<missing>".into()),
+                    });
+                }
+            }
+        }
+        Ok(index)
+    }
+}
+
 /// How the σ of the calibration HIs was obtained.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -264,30 +295,11 @@ fn raw_hi(layout: &Layout, mean: &[f64], std: &[f64], row: &[f64], z: &mut Vec<f
 
 /// Extracts the layout's features from a record, in layout order, checking names.
 fn select(layout: &Layout, f: &Features) -> Result<Vec<f64>> {
-    let mut out = Vec::with_capacity(layout.names.len());
-    let mut cursor = 0;
-    for want in &layout.names {
-        // Both lists are in canonical order: a forward scan finds each name.
-        let pos = f.names[cursor..].iter().position(|n| n == want);
-        match pos {
-            Some(p) => {
-                cursor += p;
-                out.push(f.values[cursor]);
-                cursor += 1;
-            }
-            None => {
-                return Err(Error::FeatureMismatch {
-                    expected: want.clone(),
-                    found: f
-                        .names
-                        .get(cursor)
-                        .cloned()
-                        .unwrap_or_else(|| "<missing>".into()),
-                });
-            }
-        }
-    }
-    Ok(out)
+    Ok(layout
+        .index_in(f)?
+        .into_iter()
+        .map(|i| f.values[i])
+        .collect())
 }
 
 fn check_same_gear(model_gear: &GearRef, f: &Features) -> Result<()> {

@@ -230,3 +230,28 @@ fn version_one_models_are_read_and_unknown_versions_named() {
         "{e}"
     );
 }
+
+/// `Layout::index_in`, the name alignment every fit and score goes through: each layout name is
+/// found at its own place in the record (checked against the names themselves), and a record
+/// that lacks one is refused naming it. Reference: the record's own name list.
+#[test]
+fn layout_index_in_finds_each_name_and_names_a_missing_one() {
+    let f = features(&healthy_sa(&mut ChaCha8Rng::seed_from_u64(3)));
+    let layout = SensitiveHi::default().layout(&f).unwrap();
+    let index = layout.index_in(&f).unwrap();
+    assert_eq!(index.len(), layout.names.len());
+    for (k, &i) in index.iter().enumerate() {
+        assert_eq!(f.names[i], layout.names[k]);
+    }
+    assert!(index.windows(2).all(|w| w[0] < w[1]));
+
+    let gone = layout.names[layout.names.len() / 2].clone();
+    let mut short = f.clone();
+    let at = short.names.iter().position(|n| *n == gone).unwrap();
+    short.names.remove(at);
+    short.values.remove(at);
+    match layout.index_in(&short) {
+        Err(Error::FeatureMismatch { expected, .. }) => assert_eq!(expected, gone),
+        other => panic!("expected FeatureMismatch for {gone}, got {other:?}"),
+    }
+}

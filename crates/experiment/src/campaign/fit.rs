@@ -104,28 +104,7 @@ impl StreamingFit {
     fn start(&mut self, hi: &dyn HealthIndicator, f: &Features) -> Result<(), HiError> {
         f.check_finite(0)?;
         let layout = hi.layout(f)?;
-        let mut index = Vec::with_capacity(layout.names.len());
-        let mut cursor = 0;
-        for want in &layout.names {
-            // Both lists are in canonical order: a forward scan finds each name.
-            match f.names[cursor..].iter().position(|n| n == want) {
-                Some(p) => {
-                    cursor += p;
-                    index.push(cursor);
-                    cursor += 1;
-                }
-                None => {
-                    return Err(HiError::FeatureMismatch {
-                        expected: want.clone(),
-                        found: f
-                            .names
-                            .get(cursor)
-                            .cloned()
-                            .unwrap_or_else(|| "<missing>".into()),
-                    });
-                }
-            }
-        }
+        let index = layout.index_in(f)?;
         let k = layout.names.len();
         self.index = index;
         self.n_names = f.names.len();
