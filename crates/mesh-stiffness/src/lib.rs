@@ -57,6 +57,7 @@ pub mod mesh;
 pub mod offpath;
 pub mod params;
 pub mod pem;
+pub mod piecewise;
 mod quad;
 pub mod slice;
 

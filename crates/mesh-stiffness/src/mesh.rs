@@ -29,6 +29,7 @@ use crate::din3962::{PitchErrors, PitchTolerances, ProfileErrors};
 use crate::error::{Result, StiffnessError};
 use crate::iso6336::{self, IsoEstimate, IsoInput};
 use crate::offpath::CornerTable;
+use crate::piecewise::{Fitter, NC, PhaseGrid, CHECK_POINT, horner, sample_points};
 use crate::params::{ErrorCoupling, SliceModelKind, StiffnessParams};
 use crate::pem::{LineOfAction, Material, PemPairStiffness, ToothSection, rack_root_half_angle};
 use crate::slice::{IsoConstantStiffness, SliceStiffness};
@@ -293,6 +294,29 @@ struct SliceAt<'a> {
     u0: f64,
     ep: &'a [[f64; 2]],
     eg: &'a [[f64; 2]],
+    /// The slices touching the path, [j0, j1).
+    j0: usize,
+    j1: usize,
+    /// The unclamped bounds of that range (the slices wholly on the path are lo_raw + 1 ..
+    /// hi_raw − 1).
+    lo_raw: i64,
+    hi_raw: i64,
+}
+
+/// The exact piecewise-polynomial table of an aligned mesh's intact sums
+/// ([`TabulatedMesh::moment_table`]).
+#[derive(Debug, Clone)]
+struct MomentTable {
+    grid: PhaseGrid,
+    /// Per interval: Σ k, Σ k z, Σ k z² of the intact pairs.
+    k: Vec<[[f64; NC]; 3]>,
+    /// Per interval: the intact pairs' z_min, z_max.
+    zb: Vec<[f64; 2]>,
+    /// Σ k e of the pinion's separations, row c · intervals + i for cycle c mod z_p (empty
+    /// without errors).
+    ep: Vec<[f64; NC]>,
+    /// The same for the gear's, cycle c mod z_g.
+    eg: Vec<[f64; NC]>,
 }
 
 /// One tooth pair's slices in contact at a mesh position.
@@ -389,6 +413,8 @@ pub struct TabulatedMesh {
     period: f64,
     error_coupling: ErrorCoupling,
     has_errors: bool,
+    /// The exact table of the intact pairs' moment sums, built on first use.
+    moment_table: std::sync::OnceLock<Option<Box<MomentTable>>>,
 }
 
 /// Σ over the residue chain lo, lo + m, …, hi of a prefix-summed table starting at `off`.
@@ -763,6 +789,7 @@ impl TabulatedMesh {
             err_g,
             stiffness_period,
             period,
+            moment_table: std::sync::OnceLock::new(),
         })
     }
 
@@ -1884,101 +1911,24 @@ impl TabulatedMesh {
     }
 
     /// [`Self::moments_at`] for the common case (helical, aligned table, equivalent or no
-    /// profile errors) in one tight loop: per pair two roundings locate the slice range, the
-    /// ramp slices at its two ends are summed one by one, the bulk comes from the prefix sums,
-    /// and a damaged tooth subtracts its removed slices.
+    /// profile errors): from the mesh's exact piecewise-polynomial table of the intact pairs'
+    /// sums ([`Self::moment_table`]) with the damaged teeth's pairs corrected, or, where no
+    /// table could be built, summed pair by pair ([`Self::aligned_sums`]).
     fn moments_aligned(&self, s: f64) -> MeshMoments {
-        let mut a = MeshMoments::default();
-        let ns = self.z_m.len();
-        let m = self.m_step;
-        let last = self.last;
-        let (zp, zg) = (self.teeth.0 as usize, self.teeth.1 as usize);
-        let half = 0.5 * self.lag_step;
-        let base = s - self.lag0;
-        let n_hi = ffloor(base + half) as i64;
-        let n_lo = ffloor(base - self.eps_alpha - self.eps_beta - half) as i64;
-        let mut tp = rem_teeth(n_lo, zp, self.inv_teeth.0);
-        let mut tg = rem_teeth(n_lo, zg, self.inv_teeth.1);
-        let dz = if ns > 1 {
-            self.z_m[1] - self.z_m[0]
-        } else {
-            0.0
-        };
-        let errors = !self.err_p.is_empty();
-        let mut e_acc = 0.0;
-        for n in n_lo..=n_hi {
-            let (this_p, this_g) = (tp, tg);
-            tp = if tp + 1 == zp { 0 } else { tp + 1 };
-            tg = if tg + 1 == zg { 0 } else { tg + 1 };
-            let u0 = base - n as f64;
-            // Slices touching the path: (u0 − ε_α)/δ − ½ < j < u0/δ + ½; wholly on it one
-            // slice in from each end.
-            let lo_raw = fceil((u0 - self.eps_alpha) * self.inv_lag_step - 0.5) as i64;
-            let hi_raw = ffloor(u0 * self.inv_lag_step + 0.5) as i64 + 1;
-            let j0 = lo_raw.max(0) as usize;
-            let j1 = hi_raw.clamp(0, ns as i64) as usize;
-            if j0 >= j1 {
-                continue;
-            }
-            let fault = self.fault_of(this_p, this_g);
-            if fault.is_some_and(|fl| fl.all_removed) {
-                continue;
-            }
-            a.z_min = a.z_min.min(self.z_m[j0]);
-            a.z_max = a.z_max.max(self.z_m[j1 - 1]);
-            let x0 = u0 * self.inv_du;
-            let i0f = ffloor(x0);
-            let fr = x0 - i0f;
-            let i0 = i0f as i64;
-            let (ep, eg): (&[[f64; 2]], &[[f64; 2]]) = if errors {
-                (
-                    &self.err_p[this_p * last..(this_p + 1) * last],
-                    &self.err_g[this_g * last..(this_g + 1) * last],
-                )
-            } else {
-                (&[], &[])
-            };
-            // One slice, with its own table index (clamped at the path's ends) and weight.
-            let at = SliceAt { i0, fr, u0, ep, eg };
-            let ja = (lo_raw + 1).max(j0 as i64) as usize;
-            let jb = ((hi_raw - 1).max(ja as i64) as usize).min(j1);
-            // The bulk must have valid table indices; anything else goes slice by slice.
-            let bulk_ok = ja < jb
-                && i0 - ((jb - 1) * m) as i64 >= 0
-                && ((i0 - (ja * m) as i64) as usize) < last;
-            if !bulk_ok {
-                for j in j0..j1 {
-                    self.one_slice(&at, &mut a, &mut e_acc, j, 1.0);
-                }
-            } else {
-                for j in (j0..ja).chain(jb..j1) {
-                    self.one_slice(&at, &mut a, &mut e_acc, j, 1.0);
-                }
-                let hi = (i0 - (ja * m) as i64) as usize;
-                let lo = hi - (jb - 1 - ja) * m;
-                let r = prefix_range(&self.pre_k, 0, lo, hi, m);
-                let k = r[0] + fr * r[3];
-                let k1 = r[1] + fr * r[4];
-                let k2 = r[2] + fr * r[5];
-                let zz = self.z_m[ja] + self.div_m(hi as i64) as f64 * dz;
-                a.k += k;
-                a.kz += zz * k - dz * k1;
-                a.kzz += zz * zz * k - 2.0 * zz * dz * k1 + dz * dz * k2;
-                if errors {
-                    let ep = prefix_range(&self.pre_ep, this_p * last, lo, hi, m);
-                    let eg = prefix_range(&self.pre_eg, this_g * last, lo, hi, m);
-                    e_acc += ep[0] + eg[0] + fr * (ep[1] + eg[1]) + fr * fr * (ep[2] + eg[2]);
-                }
-            }
-            if let Some(fl) = fault {
-                self.removed_slices(fl, j0, j1, u0, |j| {
-                    self.one_slice(&at, &mut a, &mut e_acc, j, -1.0);
-                });
-            }
+        if let Some(t) = self.moment_table() {
+            return self.moments_tabled(t, s);
         }
+        let (a, e) = self.aligned_sums(s, true);
+        self.finish_aligned(a, e[0] + e[1])
+    }
+
+    /// The moments with Σ k e = `e_acc` before the crowning, under the equivalent coupling
+    /// (every slice carries the mean separation e = Σ k e / Σ k).
+    #[inline(always)]
+    fn finish_aligned(&self, mut a: MeshMoments, mut e_acc: f64) -> MeshMoments {
         // Crowning adds c z_j² to every slice: Σ k_j c z_j² = c Σ k z² (exact, damage included).
         e_acc += self.crown_c * a.kzz;
-        let e = if (errors || self.crown_c != 0.0) && a.k > 0.0 {
+        let e = if (!self.err_p.is_empty() || self.crown_c != 0.0) && a.k > 0.0 {
             e_acc / a.k
         } else {
             0.0
@@ -1987,6 +1937,360 @@ impl TabulatedMesh {
         a.kze = a.kz * e;
         a.e_max = e;
         a
+    }
+
+    /// The pairs that may touch at `s = lag0 + base`: the first and last pair index and the
+    /// pinion and gear tooth of the first.
+    #[inline(always)]
+    fn pair_range(&self, base: f64) -> (i64, i64, usize, usize) {
+        let half = 0.5 * self.lag_step;
+        let n_hi = ffloor(base + half) as i64;
+        let n_lo = ffloor(base - self.eps_alpha - self.eps_beta - half) as i64;
+        let tp = rem_teeth(n_lo, self.teeth.0 as usize, self.inv_teeth.0);
+        let tg = rem_teeth(n_lo, self.teeth.1 as usize, self.inv_teeth.1);
+        (n_lo, n_hi, tp, tg)
+    }
+
+    /// The sums over the pairs at `s`, pair by pair: per pair two roundings locate the slice
+    /// range, the ramp slices at its two ends are summed one by one, the bulk comes from the
+    /// prefix sums, and (with `faults`) a damaged tooth subtracts its removed slices. Returns
+    /// the moments (without ke, kze, e_max) and Σ k e of the pinion's and of the gear's
+    /// separations.
+    fn aligned_sums(&self, s: f64, faults: bool) -> (MeshMoments, [f64; 2]) {
+        let mut a = MeshMoments::default();
+        let mut e = [0.0; 2];
+        let (zp, zg) = (self.teeth.0 as usize, self.teeth.1 as usize);
+        let base = s - self.lag0;
+        let (n_lo, n_hi, mut tp, mut tg) = self.pair_range(base);
+        for n in n_lo..=n_hi {
+            let (this_p, this_g) = (tp, tg);
+            tp = if tp + 1 == zp { 0 } else { tp + 1 };
+            tg = if tg + 1 == zg { 0 } else { tg + 1 };
+            let fault = if faults {
+                self.fault_of(this_p, this_g)
+            } else {
+                None
+            };
+            if fault.is_some_and(|fl| fl.all_removed) {
+                continue;
+            }
+            let u0 = base - n as f64;
+            let Some(at) = self.aligned_pair(u0, this_p, this_g, 1.0, &mut a, &mut e) else {
+                continue;
+            };
+            if let Some(fl) = fault {
+                self.removed_slices(fl, at.j0, at.j1, u0, |j| {
+                    self.one_slice(&at, &mut a, &mut e, j, -1.0);
+                });
+            }
+        }
+        (a, e)
+    }
+
+    /// Where pair (`this_p`, `this_g`) at roll position `u0` (of its slice 0) sits in the table,
+    /// with its slices touching the path; None when none does.
+    #[inline(always)]
+    fn slice_at(&self, u0: f64, this_p: usize, this_g: usize) -> Option<SliceAt<'_>> {
+        let ns = self.z_m.len();
+        let last = self.last;
+        // Slices touching the path: (u0 − ε_α)/δ − ½ < j < u0/δ + ½.
+        let lo_raw = fceil((u0 - self.eps_alpha) * self.inv_lag_step - 0.5) as i64;
+        let hi_raw = ffloor(u0 * self.inv_lag_step + 0.5) as i64 + 1;
+        let j0 = lo_raw.max(0) as usize;
+        let j1 = hi_raw.clamp(0, ns as i64) as usize;
+        if j0 >= j1 {
+            return None;
+        }
+        let x0 = u0 * self.inv_du;
+        let i0f = ffloor(x0);
+        let (ep, eg): (&[[f64; 2]], &[[f64; 2]]) = if self.err_p.is_empty() {
+            (&[], &[])
+        } else {
+            (
+                &self.err_p[this_p * last..(this_p + 1) * last],
+                &self.err_g[this_g * last..(this_g + 1) * last],
+            )
+        };
+        Some(SliceAt {
+            i0: i0f as i64,
+            fr: x0 - i0f,
+            u0,
+            ep,
+            eg,
+            j0,
+            j1,
+            lo_raw,
+            hi_raw,
+        })
+    }
+
+    /// Adds `sign` times the sums of one pair (as [`Self::aligned_sums`] does, the bounds only
+    /// for `sign` > 0) and returns where it sits; None when no slice touches the path.
+    #[inline(always)]
+    fn aligned_pair(
+        &self,
+        u0: f64,
+        this_p: usize,
+        this_g: usize,
+        sign: f64,
+        a: &mut MeshMoments,
+        e: &mut [f64; 2],
+    ) -> Option<SliceAt<'_>> {
+        let at = self.slice_at(u0, this_p, this_g)?;
+        let (j0, j1) = (at.j0, at.j1);
+        let m = self.m_step;
+        let last = self.last;
+        if sign > 0.0 {
+            a.z_min = a.z_min.min(self.z_m[j0]);
+            a.z_max = a.z_max.max(self.z_m[j1 - 1]);
+        }
+        // Wholly on the path: one slice in from each end.
+        let ja = (at.lo_raw + 1).max(j0 as i64) as usize;
+        let jb = ((at.hi_raw - 1).max(ja as i64) as usize).min(j1);
+        let i0 = at.i0;
+        // The bulk must have valid table indices; anything else goes slice by slice.
+        let bulk_ok = ja < jb
+            && i0 - ((jb - 1) * m) as i64 >= 0
+            && ((i0 - (ja * m) as i64) as usize) < last;
+        if !bulk_ok {
+            for j in j0..j1 {
+                self.one_slice(&at, a, e, j, sign);
+            }
+            return Some(at);
+        }
+        for j in (j0..ja).chain(jb..j1) {
+            self.one_slice(&at, a, e, j, sign);
+        }
+        let fr = at.fr;
+        let hi = (i0 - (ja * m) as i64) as usize;
+        let lo = hi - (jb - 1 - ja) * m;
+        let r = prefix_range(&self.pre_k, 0, lo, hi, m);
+        let k = sign * (r[0] + fr * r[3]);
+        let k1 = sign * (r[1] + fr * r[4]);
+        let k2 = sign * (r[2] + fr * r[5]);
+        let dz = if self.z_m.len() > 1 {
+            self.z_m[1] - self.z_m[0]
+        } else {
+            0.0
+        };
+        let zz = self.z_m[ja] + self.div_m(hi as i64) as f64 * dz;
+        a.k += k;
+        a.kz += zz * k - dz * k1;
+        a.kzz += zz * zz * k - 2.0 * zz * dz * k1 + dz * dz * k2;
+        if !self.err_p.is_empty() {
+            let p = prefix_range(&self.pre_ep, this_p * last, lo, hi, m);
+            let g = prefix_range(&self.pre_eg, this_g * last, lo, hi, m);
+            e[0] += sign * (p[0] + fr * p[1] + fr * fr * p[2]);
+            e[1] += sign * (g[0] + fr * g[1] + fr * fr * g[2]);
+        }
+        Some(at)
+    }
+
+    /// The exact piecewise-polynomial table of the intact pairs' sums, built on first use
+    /// (None where it could not be built or did not check out: the sums are then taken pair by
+    /// pair).
+    fn moment_table(&self) -> Option<&MomentTable> {
+        self.moment_table
+            .get_or_init(|| self.build_moment_table().map(Box::new))
+            .as_deref()
+    }
+
+    /// Builds the table of [`Self::moment_table`]. Between the phases where a slice of some
+    /// pair crosses a table node (u = i du), a ramp end (u = ±δ/2, ε_α ± δ/2) or the table's
+    /// clamp, each intact pair's sums are polynomials of degree ≤ 5 in the phase (see
+    /// [`crate::piecewise`]); all of these crossings lie on the grids q du/2 and ε_α + q du/2
+    /// (δ = m du). The stiffness moments repeat every mesh cycle, the pinion's separations every
+    /// z_p cycles and the gear's every z_g. Each interval is fitted from six samples of
+    /// [`Self::aligned_sums`] and checked at a seventh point; a miss beyond 1e-9 of the
+    /// component's scale discards the table.
+    fn build_moment_table(&self) -> Option<MomentTable> {
+        if self.m_step == 0 || self.lag_step <= 0.0 || !(self.inv_du > 0.0) {
+            return None;
+        }
+        let h = 0.5 / self.inv_du;
+        let (u_lo, u_hi) = (
+            -self.lag_step,
+            self.eps_alpha + self.eps_beta + self.lag_step,
+        );
+        let mut offsets = vec![0.0, self.eps_alpha];
+        if self.eps_alpha < 2.0 * self.lag_step {
+            offsets.push(0.5 * self.eps_alpha);
+        }
+        let mut pts = Vec::new();
+        for off in offsets {
+            let q0 = ((u_lo - off) / h).floor() as i64 - 1;
+            let q1 = ((u_hi - off) / h).ceil() as i64 + 1;
+            if q1 - q0 > 1_000_000 {
+                return None;
+            }
+            pts.extend((q0..=q1).map(|q| off + q as f64 * h));
+        }
+        let grid = PhaseGrid::new(pts, 200_000)?;
+        let n = grid.len();
+        let errors = !self.err_p.is_empty();
+        let (zp, zg) = (self.teeth.0 as usize, self.teeth.1 as usize);
+        let cycles = if errors { zp.max(zg) } else { 1 };
+        let fitter = Fitter::default();
+        let t = sample_points();
+        let mut k = vec![[[0.0; NC]; 3]; n];
+        let mut zb = vec![[0.0; 2]; n];
+        let (mut ep, mut eg) = if errors {
+            (vec![[0.0; NC]; zp * n], vec![[0.0; NC]; zg * n])
+        } else {
+            (Vec::new(), Vec::new())
+        };
+        let mut scale = [0.0_f64; 5];
+        let mut worst = [0.0_f64; 5];
+        for c in 0..cycles {
+            for i in 0..n {
+                let at = |x: f64| {
+                    let (m, e) = self.aligned_sums(self.lag0 + c as f64 + grid.phase(i, x), false);
+                    [m.k, m.kz, m.kzz, e[0], e[1]]
+                };
+                let v: [[f64; 5]; NC] = std::array::from_fn(|q| at(t[q]));
+                let fits: [[f64; NC]; 5] =
+                    std::array::from_fn(|comp| fitter.fit(&std::array::from_fn(|q| v[q][comp])));
+                let check = at(CHECK_POINT);
+                for comp in 0..5 {
+                    for row in &v {
+                        scale[comp] = scale[comp].max(row[comp].abs());
+                    }
+                    let miss = (horner(&fits[comp], CHECK_POINT) - check[comp]).abs();
+                    if !miss.is_finite() {
+                        return None;
+                    }
+                    worst[comp] = worst[comp].max(miss);
+                }
+                if c == 0 {
+                    k[i] = [fits[0], fits[1], fits[2]];
+                    let (m, _) = self.aligned_sums(self.lag0 + grid.phase(i, 0.0), false);
+                    zb[i] = [m.z_min, m.z_max];
+                }
+                if errors {
+                    if c < zp {
+                        ep[c * n + i] = fits[3];
+                    }
+                    if c < zg {
+                        eg[c * n + i] = fits[4];
+                    }
+                }
+            }
+        }
+        let ok = (0..5).all(|comp| worst[comp] <= 1e-9 * scale[comp].max(f64::MIN_POSITIVE));
+        ok.then_some(MomentTable {
+            grid,
+            k,
+            zb,
+            ep,
+            eg,
+        })
+    }
+
+    /// [`Self::moments_aligned`] from the table: the intact sums at the phase, the pinion's and
+    /// gear's separation sums of the teeth in mesh, then the damaged teeth's pairs corrected
+    /// (their removed slices subtracted, a wholly removed tooth's pair taken out and the bounds
+    /// recomputed without it).
+    #[inline]
+    fn moments_tabled(&self, t: &MomentTable, s: f64) -> MeshMoments {
+        let base = s - self.lag0;
+        if !base.is_finite() {
+            let (a, e) = self.aligned_sums(s, true);
+            return self.finish_aligned(a, e[0] + e[1]);
+        }
+        let fl = ffloor(base);
+        let (i, x) = t.grid.locate(base - fl);
+        let kr = &t.k[i];
+        let mut a = MeshMoments {
+            k: horner(&kr[0], x),
+            kz: horner(&kr[1], x),
+            kzz: horner(&kr[2], x),
+            z_min: t.zb[i][0],
+            z_max: t.zb[i][1],
+            ..MeshMoments::default()
+        };
+        let mut e = [0.0; 2];
+        if !t.ep.is_empty() {
+            let c = fl as i64;
+            let n = t.grid.len();
+            let cp = rem_teeth(c, self.teeth.0 as usize, self.inv_teeth.0);
+            let cg = rem_teeth(c, self.teeth.1 as usize, self.inv_teeth.1);
+            e[0] = horner(&t.ep[cp * n + i], x);
+            e[1] = horner(&t.eg[cg * n + i], x);
+        }
+        if !self.fault.teeth.is_empty() {
+            self.fault_corrections(base, &mut a, &mut e);
+        }
+        self.finish_aligned(a, e[0] + e[1])
+    }
+
+    /// The damaged teeth's share of [`Self::moments_tabled`]: their removed slices subtracted,
+    /// a wholly removed tooth's pair taken out, and then the bounds of the pairs left.
+    fn fault_corrections(&self, base: f64, a: &mut MeshMoments, e: &mut [f64; 2]) {
+        let (zp, zg) = (self.teeth.0 as usize, self.teeth.1 as usize);
+        let (n_lo, n_hi, tp0, tg0) = self.pair_range(base);
+        let (mut tp, mut tg) = (tp0, tg0);
+        let mut gone = false;
+        for n in n_lo..=n_hi {
+            let (this_p, this_g) = (tp, tg);
+            tp = if tp + 1 == zp { 0 } else { tp + 1 };
+            tg = if tg + 1 == zg { 0 } else { tg + 1 };
+            let Some(fl) = self.fault_of(this_p, this_g) else {
+                continue;
+            };
+            let u0 = base - n as f64;
+            if fl.all_removed {
+                gone |= self
+                    .aligned_pair(u0, this_p, this_g, -1.0, a, e)
+                    .is_some();
+            } else if let Some(at) = self.slice_at(u0, this_p, this_g) {
+                self.removed_slices(fl, at.j0, at.j1, u0, |j| {
+                    self.one_slice(&at, a, e, j, -1.0);
+                });
+            }
+        }
+        if gone {
+            (a.z_min, a.z_max) = (f64::INFINITY, f64::NEG_INFINITY);
+            let (mut tp, mut tg) = (tp0, tg0);
+            for n in n_lo..=n_hi {
+                let (this_p, this_g) = (tp, tg);
+                tp = if tp + 1 == zp { 0 } else { tp + 1 };
+                tg = if tg + 1 == zg { 0 } else { tg + 1 };
+                if self.fault_of(this_p, this_g).is_some_and(|f| f.all_removed) {
+                    continue;
+                }
+                if let Some(at) = self.slice_at(base - n as f64, this_p, this_g) {
+                    a.z_min = a.z_min.min(self.z_m[at.j0]);
+                    a.z_max = a.z_max.max(self.z_m[at.j1 - 1]);
+                }
+            }
+        }
+    }
+
+    /// Whether [`Self::moments_at`] runs from the exact piecewise-polynomial table (built on
+    /// first use; helical aligned meshes with equivalent or no profile errors), and its
+    /// number of intervals per mesh cycle.
+    pub fn moment_table_intervals(&self) -> Option<usize> {
+        let aligned = self.m_step > 0
+            && self.lag_step > 0.0
+            && (!self.has_errors || self.error_coupling == ErrorCoupling::Equivalent);
+        if !aligned {
+            return None;
+        }
+        self.moment_table().map(|t| t.grid.len())
+    }
+
+    /// [`Self::moments_at`] summed pair by pair, without the table (the reference the table is
+    /// tested on; the same as `moments_at` where no table applies).
+    pub fn moments_summed(&self, s: f64) -> MeshMoments {
+        if self.m_step > 0
+            && self.lag_step > 0.0
+            && (!self.has_errors || self.error_coupling == ErrorCoupling::Equivalent)
+            && s.is_finite()
+        {
+            let (a, e) = self.aligned_sums(s, true);
+            return self.finish_aligned(a, e[0] + e[1]);
+        }
+        self.moments_at(s)
     }
 
     /// Calls `f` for every slice j in [j0, j1) of the damaged tooth whose contact point (at
@@ -2023,7 +2327,7 @@ impl TabulatedMesh {
         &self,
         at: &SliceAt<'_>,
         a: &mut MeshMoments,
-        e_acc: &mut f64,
+        e: &mut [f64; 2],
         j: usize,
         sign: f64,
     ) {
@@ -2049,7 +2353,8 @@ impl TabulatedMesh {
         a.kz += kz;
         a.kzz += kz * z;
         if let (Some([e1, d1]), Some([e2, d2])) = (at.ep.get(i), at.eg.get(i)) {
-            *e_acc += k * (e1 + e2 + f * (d1 + d2));
+            e[0] += k * (e1 + f * d1);
+            e[1] += k * (e2 + f * d2);
         }
     }
 

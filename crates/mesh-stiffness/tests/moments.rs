@@ -12,6 +12,22 @@ fn close(a: f64, b: f64, scale: f64) -> bool {
 
 fn check(mesh: &TabulatedMesh, what: &str) {
     let mut buf = Vec::new();
+    let tabled = mesh.moment_table_intervals().is_some();
+    if tabled {
+        // The exact piecewise-polynomial table against the pair-by-pair sums it was fitted to,
+        // off its sample points (an irrational step through many intervals and cycles).
+        for i in 0..20_000 {
+            let s = -40.0 + i as f64 * 0.004_142_135_623_730_95;
+            let (m, r) = (mesh.moments(s).unwrap(), mesh.moments_summed(s));
+            let kmax = r.k.abs().max(1.0);
+            assert!(close(m.k, r.k, kmax), "{what} s {s}: table k {} vs {}", m.k, r.k);
+            assert!(close(m.kz, r.kz, kmax * 0.05), "{what} s {s}: table kz");
+            assert!(close(m.kzz, r.kzz, kmax * 0.0025), "{what} s {s}: table kzz");
+            assert!(close(m.ke, r.ke, kmax * 1e-5), "{what} s {s}: table ke {:e} vs {:e} (k {:e})", m.ke, r.ke, r.k);
+            // On the scale of the ke check: separations of order 10 µm.
+            assert!((m.e_max - r.e_max).abs() <= 1e-12 * 1e-5, "{what} s {s}: e_max {:e} vs {:e}", m.e_max, r.e_max);
+        }
+    }
     for i in 0..2000 {
         let s = -3.3 + i as f64 * 0.0173;
         mesh.contacts(s, &mut buf);
@@ -93,6 +109,16 @@ fn moments_equal_the_sums_of_the_contacts() {
                 };
                 for state in ["healthy", "CT2", "BT3", "MT"] {
                     let mesh = TabulatedMesh::new(pair, &params, cat.get(state).unwrap()).unwrap();
+                    // The helical meshes with equivalent (or no) separations run from the table
+                    // (tip relief and crowning are separations too).
+                    let plain = std::ptr::eq(pair, &helical);
+                    let want = (plain || std::ptr::eq(pair, &modified_helical))
+                        && (coupling == ErrorCoupling::Equivalent || (!errors && plain));
+                    assert_eq!(
+                        mesh.moment_table_intervals().is_some(),
+                        want,
+                        "{name} {coupling:?} errors {errors} {state}: table"
+                    );
                     check(
                         &mesh,
                         &format!("{name} {coupling:?} errors {errors} {state}"),
@@ -100,5 +126,23 @@ fn moments_equal_the_sums_of_the_contacts() {
                 }
             }
         }
+    }
+}
+
+#[test]
+#[ignore = "prints the table's size and build time (cargo test --release -- --ignored --nocapture)"]
+fn moment_table_size_and_build_time() {
+    let cat = FaultCatalogue::embedded().unwrap();
+    let pair = GearPairParams::paper_rig().check().unwrap();
+    for errors in [false, true] {
+        let params = StiffnessParams {
+            profile_errors: errors,
+            pitch_errors: errors,
+            ..StiffnessParams::default()
+        };
+        let mesh = TabulatedMesh::new(&pair, &params, cat.get("BT3").unwrap()).unwrap();
+        let t = std::time::Instant::now();
+        let n = mesh.moment_table_intervals();
+        println!("errors {errors}: {n:?} intervals, built in {:?}", t.elapsed());
     }
 }
