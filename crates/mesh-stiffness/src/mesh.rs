@@ -1979,9 +1979,7 @@ impl TabulatedMesh {
                 continue;
             };
             if let Some(fl) = fault {
-                self.removed_slices(fl, at.j0, at.j1, u0, |j| {
-                    self.one_slice(&at, &mut a, &mut e, j, -1.0);
-                });
+                self.subtract_removed(fl, &at, this_p, this_g, &mut a, &mut e);
             }
         }
         (a, e)
@@ -2038,8 +2036,6 @@ impl TabulatedMesh {
     ) -> Option<SliceAt<'_>> {
         let at = self.slice_at(u0, this_p, this_g)?;
         let (j0, j1) = (at.j0, at.j1);
-        let m = self.m_step;
-        let last = self.last;
         if sign > 0.0 {
             a.z_min = a.z_min.min(self.z_m[j0]);
             a.z_max = a.z_max.max(self.z_m[j1 - 1]);
@@ -2047,12 +2043,7 @@ impl TabulatedMesh {
         // Wholly on the path: one slice in from each end.
         let ja = (at.lo_raw + 1).max(j0 as i64) as usize;
         let jb = ((at.hi_raw - 1).max(ja as i64) as usize).min(j1);
-        let i0 = at.i0;
-        // The bulk must have valid table indices; anything else goes slice by slice.
-        let bulk_ok = ja < jb
-            && i0 - ((jb - 1) * m) as i64 >= 0
-            && ((i0 - (ja * m) as i64) as usize) < last;
-        if !bulk_ok {
+        if !self.bulk_ok(&at, ja, jb) {
             for j in j0..j1 {
                 self.one_slice(&at, a, e, j, sign);
             }
@@ -2061,8 +2052,39 @@ impl TabulatedMesh {
         for j in (j0..ja).chain(jb..j1) {
             self.one_slice(&at, a, e, j, sign);
         }
+        self.add_bulk(&at, ja, jb, this_p, this_g, sign, a, e);
+        Some(at)
+    }
+
+    /// Whether slices [ja, jb) of the pair at `at` all have valid table indices (the
+    /// condition of [`Self::add_bulk`]; ja < jb).
+    #[inline(always)]
+    fn bulk_ok(&self, at: &SliceAt<'_>, ja: usize, jb: usize) -> bool {
+        let m = self.m_step;
+        ja < jb
+            && at.i0 - ((jb - 1) * m) as i64 >= 0
+            && ((at.i0 - (ja * m) as i64) as usize) < self.last
+    }
+
+    /// Adds `sign` times the sums of slices [ja, jb) of the pair at `at` (wholly on the path,
+    /// valid table indices: [`Self::bulk_ok`]) from the prefix sums, in O(1).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn add_bulk(
+        &self,
+        at: &SliceAt<'_>,
+        ja: usize,
+        jb: usize,
+        this_p: usize,
+        this_g: usize,
+        sign: f64,
+        a: &mut MeshMoments,
+        e: &mut [f64; 2],
+    ) {
+        let m = self.m_step;
+        let last = self.last;
         let fr = at.fr;
-        let hi = (i0 - (ja * m) as i64) as usize;
+        let hi = (at.i0 - (ja * m) as i64) as usize;
         let lo = hi - (jb - 1 - ja) * m;
         let r = prefix_range(&self.pre_k, 0, lo, hi, m);
         let k = sign * (r[0] + fr * r[3]);
@@ -2083,7 +2105,47 @@ impl TabulatedMesh {
             e[0] += sign * (p[0] + fr * p[1] + fr * fr * p[2]);
             e[1] += sign * (g[0] + fr * g[1] + fr * fr * g[2]);
         }
-        Some(at)
+    }
+
+    /// Subtracts the removed slices of the damaged pair at `at` (layer `fl`): runs of
+    /// consecutive removed slices wholly on the path from the prefix sums, the rest one by one.
+    #[inline]
+    fn subtract_removed(
+        &self,
+        fl: &FaultLayer,
+        at: &SliceAt<'_>,
+        this_p: usize,
+        this_g: usize,
+        a: &mut MeshMoments,
+        e: &mut [f64; 2],
+    ) {
+        let ja = (at.lo_raw + 1).max(at.j0 as i64) as usize;
+        let jb = ((at.hi_raw - 1).max(ja as i64) as usize).min(at.j1);
+        let flush = |r0: usize, r1: usize, a: &mut MeshMoments, e: &mut [f64; 2]| {
+            let (b0, b1) = (r0.max(ja), r1.min(jb));
+            if b1 >= b0 + 2 && self.bulk_ok(at, b0, b1) {
+                for j in (r0..b0).chain(b1..r1) {
+                    self.one_slice(at, a, e, j, -1.0);
+                }
+                self.add_bulk(at, b0, b1, this_p, this_g, -1.0, a, e);
+            } else {
+                for j in r0..r1 {
+                    self.one_slice(at, a, e, j, -1.0);
+                }
+            }
+        };
+        let mut run: Option<(usize, usize)> = None;
+        self.removed_slices(fl, at.j0, at.j1, at.u0, |j| match run {
+            Some((r0, r1)) if r1 == j => run = Some((r0, j + 1)),
+            Some((r0, r1)) => {
+                flush(r0, r1, a, e);
+                run = Some((j, j + 1));
+            }
+            None => run = Some((j, j + 1)),
+        });
+        if let Some((r0, r1)) = run {
+            flush(r0, r1, a, e);
+        }
     }
 
     /// The exact piecewise-polynomial table of the intact pairs' sums, built on first use
@@ -2187,9 +2249,8 @@ impl TabulatedMesh {
     }
 
     /// [`Self::moments_aligned`] from the table: the intact sums at the phase, the pinion's and
-    /// gear's separation sums of the teeth in mesh, then the damaged teeth's pairs corrected
-    /// (their removed slices subtracted, a wholly removed tooth's pair taken out and the bounds
-    /// recomputed without it).
+    /// gear's separation sums of the teeth in mesh, then the damaged teeth's removed slices
+    /// subtracted (while a wholly removed tooth is in mesh, the pairs are summed directly).
     #[inline]
     fn moments_tabled(&self, t: &MomentTable, s: f64) -> MeshMoments {
         let base = s - self.lag0;
@@ -2217,53 +2278,79 @@ impl TabulatedMesh {
             e[0] = horner(&t.ep[cp * n + i], x);
             e[1] = horner(&t.eg[cg * n + i], x);
         }
-        if !self.fault.teeth.is_empty() {
-            self.fault_corrections(base, &mut a, &mut e);
+        if !self.fault.teeth.is_empty() && !self.fault_corrections(base, &mut a, &mut e) {
+            let (a, e) = self.aligned_sums(s, true);
+            return self.finish_aligned(a, e[0] + e[1]);
         }
         self.finish_aligned(a, e[0] + e[1])
     }
 
-    /// The damaged teeth's share of [`Self::moments_tabled`]: their removed slices subtracted,
-    /// a wholly removed tooth's pair taken out, and then the bounds of the pairs left.
-    fn fault_corrections(&self, base: f64, a: &mut MeshMoments, e: &mut [f64; 2]) {
+    /// The damaged teeth's share of [`Self::moments_tabled`]: their removed slices subtracted.
+    /// False (and nothing changed) when a wholly removed tooth is in mesh: the caller then sums
+    /// the pairs directly.
+    fn fault_corrections(&self, base: f64, a: &mut MeshMoments, e: &mut [f64; 2]) -> bool {
         let (zp, zg) = (self.teeth.0 as usize, self.teeth.1 as usize);
         let (n_lo, n_hi, tp0, tg0) = self.pair_range(base);
-        let (mut tp, mut tg) = (tp0, tg0);
-        let mut gone = false;
-        for n in n_lo..=n_hi {
-            let (this_p, this_g) = (tp, tg);
-            tp = if tp + 1 == zp { 0 } else { tp + 1 };
-            tg = if tg + 1 == zg { 0 } else { tg + 1 };
-            let Some(fl) = self.fault_of(this_p, this_g) else {
-                continue;
-            };
-            let u0 = base - n as f64;
-            if fl.all_removed {
-                gone |= self
-                    .aligned_pair(u0, this_p, this_g, -1.0, a, e)
-                    .is_some();
-            } else if let Some(at) = self.slice_at(u0, this_p, this_g) {
-                self.removed_slices(fl, at.j0, at.j1, u0, |j| {
-                    self.one_slice(&at, a, e, j, -1.0);
-                });
+        // Pair n_lo + k holds pinion tooth (tp0 + k) mod z_p and gear tooth (tg0 + k) mod z_g,
+        // so each damaged tooth is in at most one of the pairs at s (fewer pairs than teeth):
+        // found directly, without walking the pairs.
+        let span = (n_hi - n_lo + 1).max(0) as usize;
+        let mut hits = [0usize; 8];
+        let mut n_hits = 0;
+        let direct = span <= zp.min(zg) && self.fault.teeth.len() <= hits.len();
+        if direct {
+            for l in &self.fault.teeth {
+                let (z, t0) = match l.member {
+                    Member::Pinion => (zp, tp0),
+                    Member::Gear => (zg, tg0),
+                };
+                let k = (l.tooth as usize % z + z - t0) % z;
+                if k < span && !hits[..n_hits].contains(&k) {
+                    hits[n_hits] = k;
+                    n_hits += 1;
+                }
             }
         }
-        if gone {
-            (a.z_min, a.z_max) = (f64::INFINITY, f64::NEG_INFINITY);
+        // The damaged pairs at s: (k, pinion tooth, gear tooth) with their layer.
+        let mut pairs: [(usize, usize, usize, Option<&FaultLayer>); 8] = [(0, 0, 0, None); 8];
+        let mut n_pairs = 0;
+        let mut listed = true;
+        let mut visit = |k: usize, tp: usize, tg: usize| {
+            if let Some(fl) = self.fault_of(tp, tg) {
+                if n_pairs == pairs.len() {
+                    listed = false;
+                } else {
+                    pairs[n_pairs] = (k, tp, tg, Some(fl));
+                    n_pairs += 1;
+                }
+            }
+        };
+        if direct {
+            for &k in &hits[..n_hits] {
+                visit(k, (tp0 + k) % zp, (tg0 + k) % zg);
+            }
+        } else {
             let (mut tp, mut tg) = (tp0, tg0);
-            for n in n_lo..=n_hi {
-                let (this_p, this_g) = (tp, tg);
+            for k in 0..span {
+                visit(k, tp, tg);
                 tp = if tp + 1 == zp { 0 } else { tp + 1 };
                 tg = if tg + 1 == zg { 0 } else { tg + 1 };
-                if self.fault_of(this_p, this_g).is_some_and(|f| f.all_removed) {
-                    continue;
-                }
-                if let Some(at) = self.slice_at(base - n as f64, this_p, this_g) {
-                    a.z_min = a.z_min.min(self.z_m[at.j0]);
-                    a.z_max = a.z_max.max(self.z_m[at.j1 - 1]);
-                }
             }
         }
+        // A wholly removed tooth in mesh: the pairs left are summed directly (subtracting a
+        // whole pair from the intact sum would leave its rounding where little is in contact).
+        let pairs = &pairs[..n_pairs];
+        if !listed || pairs.iter().any(|p| p.3.is_some_and(|f| f.all_removed)) {
+            return false;
+        }
+        for &(k, this_p, this_g, fl) in pairs {
+            let Some(fl) = fl else { continue };
+            let u0 = base - (n_lo + k as i64) as f64;
+            if let Some(at) = self.slice_at(u0, this_p, this_g) {
+                self.subtract_removed(fl, &at, this_p, this_g, a, e);
+            }
+        }
+        true
     }
 
     /// Whether [`Self::moments_at`] runs from the exact piecewise-polynomial table (built on

@@ -146,3 +146,34 @@ fn moment_table_size_and_build_time() {
         println!("errors {errors}: {n:?} intervals, built in {:?}", t.elapsed());
     }
 }
+
+/// Several damaged teeth on both wheels (a pinion tooth meets every gear tooth, z_p = 18 and
+/// z_g = 35 being coprime, so some pairs carry two damaged teeth; two missing teeth): the table
+/// with its corrections against the sums of the contacts and the pair-by-pair sums.
+#[test]
+fn moments_with_several_damaged_teeth_on_both_wheels() {
+    let text = r#"
+[[state]]
+name = "many"
+tooth = [0, 17]
+damage = { kind = "chip", width_fraction = 0.2, height_fraction = 0.25 }
+damaged = [
+  { member = "pinion", tooth = 5, damage = { kind = "spall", axial_centre_fraction = 0.5,
+    height_centre_fraction = 0.6, axial_size_fraction = 0.2, height_size_fraction = 0.1 } },
+  { member = "pinion", tooth = 6, damage = { kind = "breakage", chip_width_fraction = 0.4, chip_height_fraction = 0.45, tip_loss_fraction = 0.25 } },
+  { member = "gear", tooth = [10, 11], damage = { kind = "missing" } },
+]
+"#;
+    let cat = FaultCatalogue::from_toml_str("many.toml", text).unwrap();
+    let pair = GearPairParams::paper_rig().check().unwrap();
+    for errors in [false, true] {
+        let params = StiffnessParams {
+            profile_errors: errors,
+            pitch_errors: errors,
+            ..StiffnessParams::default()
+        };
+        let mesh = TabulatedMesh::new(&pair, &params, cat.get("many").unwrap()).unwrap();
+        assert!(mesh.moment_table_intervals().is_some());
+        check(&mesh, &format!("several teeth, errors {errors}"));
+    }
+}
