@@ -19,29 +19,27 @@ pub struct MotorProfile {
     table: Option<PhaseTable>,
 }
 
-/// (sin θ_k, cos θ_k) of each component's phase θ_k(t) = 2π f_k t + p_k at t_j = j·h.
-/// Between knots the angle-addition formulas with a short Taylor series of sin/cos(ω δ) give
-/// the same values as the direct evaluation to rounding, without one libm call per component
-/// and evaluation. The knots are [`FINE_PHASE`] apart in phase (series to x⁵ / x⁴, remainder
-/// below 1e-19 relative) while the table holds at most [`FINE_ENTRIES`] entries, else
-/// [`COARSE_PHASE`] (series to x⁹ / x¹⁰, remainder below 1e-19).
+/// The three sums of the profile, S₁ = Σ a_k sin θ_k, S₂ = Σ (a_k / ω_k) cos θ_k and
+/// S₃ = Σ a_k ω_k cos θ_k (θ_k(t) = ω_k t + p_k), as Taylor polynomials about knots t_j = j·h:
+/// per knot and sum the coefficients S⁽ᵐ⁾(t_j) / m! for m ≤ M, from the derivatives
+/// dᵐ/dtᵐ sin θ = ωᵐ sin(θ + m π/2) (and the same for cos) evaluated with libm once per knot.
+/// Between knots one polynomial per sum replaces a rotation per component. The knots are
+/// [`FINE_PHASE`] apart in every component's phase (M = 5: the first term left out,
+/// (ω δ)⁶ / 6!, is below 1e-19 of a component's amplitude) while the table holds at most
+/// [`FINE_ENTRIES`] (knot, component) entries, else [`COARSE_PHASE`] (M = 9, left out
+/// (ω δ)¹⁰ / 10! < 3e-24).
 #[derive(Debug, Clone, PartialEq)]
 struct PhaseTable {
     h: f64,
     /// 1 / h.
     inv_h: f64,
     n_knots: usize,
-    /// Knots [`FINE_PHASE`] apart (the short series) rather than [`COARSE_PHASE`].
+    /// Knots [`FINE_PHASE`] apart (M = 5) rather than [`COARSE_PHASE`] (M = 9).
     fine: bool,
     /// Σ_k a_k cos p_k / ω_k (the angle's constant).
     c0: f64,
-    /// Knot-major: `sc[j * k + c] = (sin θ_c(t_j), cos θ_c(t_j))`.
-    sc: Vec<(f64, f64)>,
-    /// Per component: ω_c = 2π f_c, a_c, a_c / ω_c and a_c ω_c (no division at evaluation).
-    w: Vec<f64>,
-    a: Vec<f64>,
-    a_over_w: Vec<f64>,
-    a_w: Vec<f64>,
+    /// Knot-major: `taylor[(j * 3 + s) * (M + 1) + m]`, sum s ∈ {S₁, S₂, S₃}.
+    taylor: Vec<f64>,
 }
 
 /// Largest phase step 2π f_max h between the knots of a fine table, rad.
@@ -51,63 +49,35 @@ const COARSE_PHASE: f64 = 2e-2;
 /// Most (knot, component) entries of a fine table (16 MiB); a larger one is coarse.
 const FINE_ENTRIES: usize = 1 << 20;
 
-/// sin and cos of a small argument x (|x| ≤ 0.05) by their Taylor series to x⁹ / x¹⁰.
-/// The divisions by the factorial ratios are multiplications by their reciprocals (a
-/// division costs several multiplications; the two differ by rounding only).
-#[inline(always)]
-fn small_sin_cos(x: f64) -> (f64, f64) {
-    const R6: f64 = 1.0 / 6.0;
-    const R20: f64 = 1.0 / 20.0;
-    const R42: f64 = 1.0 / 42.0;
-    const R72: f64 = 1.0 / 72.0;
-    const R2: f64 = 0.5;
-    const R12: f64 = 1.0 / 12.0;
-    const R30: f64 = 1.0 / 30.0;
-    const R56: f64 = 1.0 / 56.0;
-    const R90: f64 = 1.0 / 90.0;
-    let x2 = x * x;
-    let s = x * (1.0 - x2 * R6 * (1.0 - x2 * R20 * (1.0 - x2 * R42 * (1.0 - x2 * R72))));
-    let c =
-        1.0 - x2 * R2 * (1.0 - x2 * R12 * (1.0 - x2 * R30 * (1.0 - x2 * R56 * (1.0 - x2 * R90))));
-    (s, c)
-}
-
-/// sin and cos of a tiny argument x (|x| ≤ [`FINE_PHASE`]) by their Taylor series to x⁵ / x⁴:
-/// the next terms, x⁷/5040 and x⁶/720, are below 1e-19 of sin x and cos x.
-#[inline(always)]
-fn tiny_sin_cos(x: f64) -> (f64, f64) {
-    const R6: f64 = 1.0 / 6.0;
-    const R20: f64 = 1.0 / 20.0;
-    const R12: f64 = 1.0 / 12.0;
-    let x2 = x * x;
-    let s = x * (1.0 - x2 * R6 * (1.0 - x2 * R20));
-    let c = 1.0 - x2 * 0.5 * (1.0 - x2 * R12);
-    (s, c)
-}
-
 impl PhaseTable {
-    /// The knot row below `t` and the offset δ = t − t_j (None outside the table). t · (1/h)
-    /// may round to the next knot at a boundary: δ is then a rounding below zero, well inside
-    /// the series' range.
+    /// Taylor coefficients per sum: M + 1.
     #[inline(always)]
-    fn locate(&self, t: f64) -> Option<(&[(f64, f64)], f64)> {
+    fn terms(&self) -> usize {
+        if self.fine { 6 } else { 10 }
+    }
+
+    /// The coefficient rows of the knot below `t` and the offset δ = t − t_j (None outside
+    /// the table). t · (1/h) may round to the next knot at a boundary: δ is then a rounding
+    /// below zero, well inside the series' range.
+    #[inline(always)]
+    fn locate(&self, t: f64) -> Option<(&[f64], f64)> {
         let x = t * self.inv_h;
         if !(x >= 0.0 && x < (self.n_knots - 1) as f64) {
             return None;
         }
         let j = x as usize;
-        let k = self.w.len();
-        Some((&self.sc[j * k..(j + 1) * k], t - j as f64 * self.h))
+        let w = 3 * self.terms();
+        Some((&self.taylor[j * w..(j + 1) * w], t - j as f64 * self.h))
     }
 
-    /// sin and cos of ω δ.
+    /// Σ_m c_m δ^m of one sum's row.
     #[inline(always)]
-    fn rotation(&self, w: f64, delta: f64) -> (f64, f64) {
-        if self.fine {
-            tiny_sin_cos(w * delta)
-        } else {
-            small_sin_cos(w * delta)
+    fn eval(c: &[f64], delta: f64) -> f64 {
+        let mut v = 0.0;
+        for &cm in c.iter().rev() {
+            v = v * delta + cm;
         }
+        v
     }
 }
 
@@ -123,7 +93,7 @@ impl MotorProfile {
 
     /// The same profile with a phase table over `[0, t_end]` (beyond it the direct
     /// evaluation is used): a run evaluates the profile at every step, and the table replaces
-    /// six libm calls per evaluation by a lookup and a short polynomial.
+    /// six libm calls per evaluation by a lookup and three short polynomials.
     pub fn tabulated(mut self, t_end: f64) -> Self {
         let f_max = self.components.iter().fold(0.0_f64, |m, c| m.max(c.1));
         if self.components.is_empty() || !(t_end.is_finite() && t_end > 0.0) || f_max <= 0.0 {
@@ -143,29 +113,39 @@ impl MotorProfile {
         if n_knots > 10_000_000 {
             return self;
         }
-        let mut sc = Vec::with_capacity(n_knots * k);
+        let terms = if fine { 6 } else { 10 };
+        let mut taylor = Vec::with_capacity(n_knots * 3 * terms);
+        let mut fact = vec![1.0_f64; terms];
+        for m in 1..terms {
+            fact[m] = fact[m - 1] * m as f64;
+        }
         for j in 0..n_knots {
             let t = j as f64 * h;
-            for &(_, f, p) in &self.components {
-                sc.push((TAU * f * t + p).sin_cos());
+            let mut rows = vec![0.0; 3 * terms];
+            for &(a, f, p) in &self.components {
+                let w = TAU * f;
+                let th = w * t + p;
+                let mut wm = 1.0; // ω^m
+                for m in 0..terms {
+                    // dᵐ/dtᵐ of sin θ and cos θ: ωᵐ sin(θ + m π/2), ωᵐ cos(θ + m π/2).
+                    let (sn, cs) = (th + m as f64 * std::f64::consts::FRAC_PI_2).sin_cos();
+                    let scale = wm / fact[m];
+                    rows[m] += a * sn * scale;
+                    rows[terms + m] += a / w * cs * scale;
+                    rows[2 * terms + m] += a * w * cs * scale;
+                    wm *= w;
+                }
             }
+            taylor.extend_from_slice(&rows);
         }
         let c0 = self.angle_constant();
-        let w: Vec<f64> = self.components.iter().map(|c| TAU * c.1).collect();
-        let a: Vec<f64> = self.components.iter().map(|c| c.0).collect();
-        let a_over_w = a.iter().zip(&w).map(|(a, w)| a / w).collect();
-        let a_w = a.iter().zip(&w).map(|(a, w)| a * w).collect();
         self.table = Some(PhaseTable {
             h,
             inv_h: 1.0 / h,
             n_knots,
             fine,
             c0,
-            sc,
-            w,
-            a,
-            a_over_w,
-            a_w,
+            taylor,
         });
         self
     }
@@ -174,26 +154,17 @@ impl MotorProfile {
     /// (Σ a_k sin θ_k, Σ a_k cos θ_k / w_k, Σ a_k w_k cos θ_k) at `t`.
     #[inline]
     fn sums(&self, t: f64) -> (f64, f64, f64) {
-        let (mut s_sin, mut s_cos_over_w, mut s_w_cos) = (0.0, 0.0, 0.0);
         if let Some(tab) = &self.table
-            && let Some((row, delta)) = tab.locate(t)
+            && let Some((rows, delta)) = tab.locate(t)
         {
-            let it = row
-                .iter()
-                .zip(&tab.w)
-                .zip(&tab.a)
-                .zip(&tab.a_over_w)
-                .zip(&tab.a_w);
-            for ((((&(sj, cj), &w), &a), &aow), &aw) in it {
-                let (sd, cd) = tab.rotation(w, delta);
-                let sin_t = sj * cd + cj * sd;
-                let cos_t = cj * cd - sj * sd;
-                s_sin += a * sin_t;
-                s_cos_over_w += aow * cos_t;
-                s_w_cos += aw * cos_t;
-            }
-            return (s_sin, s_cos_over_w, s_w_cos);
+            let n = tab.terms();
+            return (
+                PhaseTable::eval(&rows[..n], delta),
+                PhaseTable::eval(&rows[n..2 * n], delta),
+                PhaseTable::eval(&rows[2 * n..], delta),
+            );
         }
+        let (mut s_sin, mut s_cos_over_w, mut s_w_cos) = (0.0, 0.0, 0.0);
         for &(a, f, p) in &self.components {
             let w = TAU * f;
             let (sin_t, cos_t) = (w * t + p).sin_cos();
@@ -210,17 +181,13 @@ impl MotorProfile {
     #[inline]
     fn cos_sums(&self, t: f64) -> (f64, f64) {
         if let Some(tab) = &self.table
-            && let Some((row, delta)) = tab.locate(t)
+            && let Some((rows, delta)) = tab.locate(t)
         {
-            let (mut s_cos_over_w, mut s_w_cos) = (0.0, 0.0);
-            let it = row.iter().zip(&tab.w).zip(&tab.a_over_w).zip(&tab.a_w);
-            for (((&(sj, cj), &w), &aow), &aw) in it {
-                let (sd, cd) = tab.rotation(w, delta);
-                let cos_t = cj * cd - sj * sd;
-                s_cos_over_w += aow * cos_t;
-                s_w_cos += aw * cos_t;
-            }
-            return (s_cos_over_w, s_w_cos);
+            let n = tab.terms();
+            return (
+                PhaseTable::eval(&rows[n..2 * n], delta),
+                PhaseTable::eval(&rows[2 * n..], delta),
+            );
         }
         let (_, c, w) = self.sums(t);
         (c, w)

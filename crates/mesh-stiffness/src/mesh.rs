@@ -29,9 +29,9 @@ use crate::din3962::{PitchErrors, PitchTolerances, ProfileErrors};
 use crate::error::{Result, StiffnessError};
 use crate::iso6336::{self, IsoEstimate, IsoInput};
 use crate::offpath::CornerTable;
-use crate::piecewise::{Fitter, NC, PhaseGrid, CHECK_POINT, horner, sample_points};
 use crate::params::{ErrorCoupling, SliceModelKind, StiffnessParams};
 use crate::pem::{LineOfAction, Material, PemPairStiffness, ToothSection, rack_root_half_angle};
+use crate::piecewise::{CHECK_POINT, Fitter, NC, PhaseGrid, horner, sample_points};
 use crate::slice::{IsoConstantStiffness, SliceStiffness};
 use crate::{MeshModel, MeshMoments, SliceContact};
 
@@ -461,6 +461,12 @@ fn rem_teeth(n: i64, z: usize, inv_z: f64) -> usize {
         r -= z;
     }
     r as usize
+}
+
+/// x mod z for x < 2 z (an integer division costs more than the rest of a lookup).
+#[inline(always)]
+fn wrap(x: usize, z: usize) -> usize {
+    if x >= z { x - z } else { x }
 }
 
 fn gcd(a: u64, b: u64) -> u64 {
@@ -2304,7 +2310,11 @@ impl TabulatedMesh {
                     Member::Pinion => (zp, tp0),
                     Member::Gear => (zg, tg0),
                 };
-                let k = (l.tooth as usize % z + z - t0) % z;
+                if l.tooth as usize >= z {
+                    continue; // never in mesh (the mesh refuses such a tooth on build)
+                }
+                // tooth < z and t0 < z: no division.
+                let k = wrap(l.tooth as usize + z - t0, z);
                 if k < span && !hits[..n_hits].contains(&k) {
                     hits[n_hits] = k;
                     n_hits += 1;
@@ -2327,7 +2337,7 @@ impl TabulatedMesh {
         };
         if direct {
             for &k in &hits[..n_hits] {
-                visit(k, (tp0 + k) % zp, (tg0 + k) % zg);
+                visit(k, wrap(tp0 + k, zp), wrap(tg0 + k, zg));
             }
         } else {
             let (mut tp, mut tg) = (tp0, tg0);

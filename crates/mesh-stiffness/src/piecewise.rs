@@ -178,7 +178,8 @@ mod tests {
     #[test]
     fn fit_reproduces_a_quintic_and_locate_finds_its_interval() {
         // Reference: a polynomial of degree 5 is its own interpolant through six points.
-        let p = |x: f64| 1.5 - 2.0 * x + 0.25 * x * x - 3.0 * x.powi(3) + 0.7 * x.powi(4) + x.powi(5);
+        let p =
+            |x: f64| 1.5 - 2.0 * x + 0.25 * x * x - 3.0 * x.powi(3) + 0.7 * x.powi(4) + x.powi(5);
         let f = Fitter::default();
         let t = sample_points();
         let c = f.fit(&std::array::from_fn(|q| p(t[q])));
@@ -188,7 +189,14 @@ mod tests {
         let g = PhaseGrid::new(vec![0.3, 0.7, 1.3, 0.3 + 1e-14, -0.2], 100).expect("grid");
         // 0.3 (1.3 and the near-duplicate merged), 0.7, 0.8 (from −0.2), plus 0 and 1.
         assert_eq!(g.len(), 4);
-        for (phi, want) in [(0.0, 0), (0.29, 0), (0.3, 1), (0.75, 2), (0.8, 3), (0.999, 3)] {
+        for (phi, want) in [
+            (0.0, 0),
+            (0.29, 0),
+            (0.3, 1),
+            (0.75, 2),
+            (0.8, 3),
+            (0.999, 3),
+        ] {
             let (i, x) = g.locate(phi);
             assert_eq!(i, want, "φ {phi}");
             assert!((-1.0..1.0).contains(&x), "φ {phi}: x {x}");

@@ -20,12 +20,31 @@ fn check(mesh: &TabulatedMesh, what: &str) {
             let s = -40.0 + i as f64 * 0.004_142_135_623_730_95;
             let (m, r) = (mesh.moments(s).unwrap(), mesh.moments_summed(s));
             let kmax = r.k.abs().max(1.0);
-            assert!(close(m.k, r.k, kmax), "{what} s {s}: table k {} vs {}", m.k, r.k);
+            assert!(
+                close(m.k, r.k, kmax),
+                "{what} s {s}: table k {} vs {}",
+                m.k,
+                r.k
+            );
             assert!(close(m.kz, r.kz, kmax * 0.05), "{what} s {s}: table kz");
-            assert!(close(m.kzz, r.kzz, kmax * 0.0025), "{what} s {s}: table kzz");
-            assert!(close(m.ke, r.ke, kmax * 1e-5), "{what} s {s}: table ke {:e} vs {:e} (k {:e})", m.ke, r.ke, r.k);
+            assert!(
+                close(m.kzz, r.kzz, kmax * 0.0025),
+                "{what} s {s}: table kzz"
+            );
+            assert!(
+                close(m.ke, r.ke, kmax * 1e-5),
+                "{what} s {s}: table ke {:e} vs {:e} (k {:e})",
+                m.ke,
+                r.ke,
+                r.k
+            );
             // On the scale of the ke check: separations of order 10 µm.
-            assert!((m.e_max - r.e_max).abs() <= 1e-12 * 1e-5, "{what} s {s}: e_max {:e} vs {:e}", m.e_max, r.e_max);
+            assert!(
+                (m.e_max - r.e_max).abs() <= 1e-12 * 1e-5,
+                "{what} s {s}: e_max {:e} vs {:e}",
+                m.e_max,
+                r.e_max
+            );
         }
     }
     for i in 0..2000 {
@@ -143,7 +162,10 @@ fn moment_table_size_and_build_time() {
         let mesh = TabulatedMesh::new(&pair, &params, cat.get("BT3").unwrap()).unwrap();
         let t = std::time::Instant::now();
         let n = mesh.moment_table_intervals();
-        println!("errors {errors}: {n:?} intervals, built in {:?}", t.elapsed());
+        println!(
+            "errors {errors}: {n:?} intervals, built in {:?}",
+            t.elapsed()
+        );
     }
 }
 
