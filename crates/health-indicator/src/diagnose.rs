@@ -12,7 +12,10 @@ use crate::features::Features;
 use crate::hi::{
     CalibrationMethod, HealthIndicator, OwnOrdersHi, SensitiveHi, ShaftOrdersHi, TraditionalHi,
 };
-use crate::localise::{ALARM_SIGMA, Indicator, Localisation, alarm_threshold, localise_at};
+use crate::localise::{
+    ALARM_SIGMA, Indicator, Localisation, RecordingLocalisation, alarm_threshold, localise_at,
+    localise_recording,
+};
 use crate::models::ModelSet;
 
 /// The records of one file on one shaft.
@@ -252,6 +255,8 @@ pub struct FileDiagnosis {
     pub localisation: Localisation,
     /// Speed warnings.
     pub warnings: Vec<String>,
+    /// The analysed shafts with the teeth of their gears (what the localisation knew).
+    pub shafts: Vec<(String, Vec<u32>)>,
 }
 
 impl FileDiagnosis {
@@ -419,5 +424,64 @@ pub fn diagnose(set: &ModelSet, f: &FileRecords) -> Result<FileDiagnosis> {
         indicators,
         localisation,
         warnings,
+        shafts,
     })
+}
+
+/// The alarm threshold of a recording diagnosed on several channels: [`alarm_threshold`] with
+/// `F` the fewest training recordings behind any channel's alarm indicator and `K` the alarm
+/// indicators of every channel together (Bonferroni over all of them: a new healthy recording
+/// alarms on any sensor with probability at most [`crate::FALSE_ALARM_RATE`]);
+/// [`ALARM_SIGMA`] when a channel has no file calibration (a version-1 model).
+pub fn recording_threshold(channels: &[&[FileIndicator]]) -> f64 {
+    let mut f = usize::MAX;
+    let mut k = 0;
+    for ind in channels {
+        match alarm_recordings(ind) {
+            Some((fi, ki)) => {
+                f = f.min(fi);
+                k += ki;
+            }
+            None => return ALARM_SIGMA,
+        }
+    }
+    if k == 0 {
+        return ALARM_SIGMA;
+    }
+    alarm_threshold(f, k)
+}
+
+/// One verdict for a recording from its diagnoses on several channels (name and diagnosis,
+/// each from the model set of that channel): [`localise_recording`] at
+/// [`recording_threshold`]. The channels must have been analysed on the same shafts and
+/// gears; a recording without channels is an error.
+pub fn diagnose_recording(
+    file: &str,
+    channels: &[(String, &FileDiagnosis)],
+) -> Result<RecordingLocalisation> {
+    let first = channels
+        .first()
+        .ok_or_else(|| Error::NoModel(format!("{file}: no channel to localise")))?;
+    if let Some((c, _)) = channels.iter().find(|(_, d)| d.shafts != first.1.shafts) {
+        return Err(Error::NoModel(format!(
+            "{file}: channel {c} was analysed on other shafts or gears than channel {}",
+            first.0
+        )));
+    }
+    let threshold = recording_threshold(
+        &channels
+            .iter()
+            .map(|(_, d)| d.indicators.as_slice())
+            .collect::<Vec<_>>(),
+    );
+    let ind: Vec<(String, Vec<Indicator>)> = channels
+        .iter()
+        .map(|(c, d)| {
+            (
+                c.clone(),
+                d.indicators.iter().map(|i| i.indicator.clone()).collect(),
+            )
+        })
+        .collect();
+    Ok(localise_recording(file, &ind, &first.1.shafts, threshold))
 }

@@ -59,7 +59,8 @@ pub use condition::{
     Condition, Expect, ManifestNeeds, ManifestRow, Role, parse_manifest, speed_groups,
 };
 pub use diagnose::{
-    FileDiagnosis, FileIndicator, FileRecords, ShaftRecords, diagnose, file_threshold, fit_set,
+    FileDiagnosis, FileIndicator, FileRecords, ShaftRecords, diagnose, diagnose_recording,
+    file_threshold, fit_set, recording_threshold,
 };
 pub use error::{Error, ParamProblem, Result};
 pub use eval::{EvalConfig, Evaluation, Split, StateSummary, auc, evaluate};
@@ -70,8 +71,9 @@ pub use hi::{
     TraditionalHi, image_periods, indicator_for, own_harmonic,
 };
 pub use localise::{
-    ALARM_SIGMA, COEXISTING_WEIGHT, FALSE_ALARM_RATE, Indicator, Kind, Localisation,
-    alarm_threshold, evidence_ratio, localise, localise_at,
+    ALARM_SIGMA, COEXISTING_WEIGHT, ChannelLocalisation, FALSE_ALARM_RATE, Indicator, Kind,
+    Localisation, RECORDING_COEXISTING_WEIGHT, RecordingLocalisation, alarm_threshold,
+    evidence_ratio, evidence_ratio_with, localise, localise_at, localise_recording, localise_with,
 };
 pub use models::{GearScore, ModelSet};
 

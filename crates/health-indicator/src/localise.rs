@@ -83,15 +83,34 @@ pub const COEXISTING_WEIGHT: f64 = 0.5;
 /// anomaly). Positive exactly when the gear is named: `g > T` and, where `o > T`,
 /// `g > T·(o/T)^β`. `-∞` without a candidate or with an infinite threshold.
 pub fn evidence_ratio(gear_sigma: Option<f64>, other_sigma: f64, threshold: f64) -> f64 {
+    evidence_ratio_with(gear_sigma, other_sigma, threshold, COEXISTING_WEIGHT)
+}
+
+/// [`evidence_ratio`] with the weight `beta` of the other anomaly's excess.
+pub fn evidence_ratio_with(
+    gear_sigma: Option<f64>,
+    other_sigma: f64,
+    threshold: f64,
+    beta: f64,
+) -> f64 {
     match gear_sigma {
         Some(g) if threshold.is_finite() && threshold > 0.0 => {
             let t = threshold.ln();
             let other_excess = (other_sigma.max(1.0).ln() - t).max(0.0);
-            g.max(1.0).ln() - t - COEXISTING_WEIGHT * other_excess
+            g.max(1.0).ln() - t - beta * other_excess
         }
         _ => f64::NEG_INFINITY,
     }
 }
+
+/// Weight `β` of another anomaly's excess in the *recording* rule ([`localise_recording`]):
+/// 1, the gear must be the largest anomaly of the sensor that names it. With one sensor per
+/// verdict, a gear fault beside a larger fault near that sensor (PHM09: the input shaft next
+/// to the input-side accelerometer) is silenced by β = 1, which is why the per-channel rule
+/// takes [`COEXISTING_WEIGHT`] = ½; with several sensors of one recording the gear is judged
+/// in the sensor where it stands out, and the strict limit is affordable. Not fixed a priori:
+/// chosen among 0, ¼, ½, ¾ and 1 on the PHM09 study (`docs/phm09-study.md`).
+pub const RECORDING_COEXISTING_WEIGHT: f64 = 1.0;
 
 /// Shaft orders `1..=SHAFT_ORDERS` in the shaft-order features.
 pub const SHAFT_ORDERS: usize = 3;
@@ -209,6 +228,17 @@ pub fn localise_at(
     shafts: &[(String, Vec<u32>)],
     threshold: f64,
 ) -> Localisation {
+    localise_with(file, ind, shafts, threshold, COEXISTING_WEIGHT)
+}
+
+/// [`localise_at`] with the weight `beta` of a coexisting anomaly ([`evidence_ratio_with`]).
+pub fn localise_with(
+    file: &str,
+    ind: &[Indicator],
+    shafts: &[(String, Vec<u32>)],
+    threshold: f64,
+    beta: f64,
+) -> Localisation {
     let sigma = ind
         .iter()
         .filter(|i| i.hi != "images")
@@ -244,7 +274,7 @@ pub fn localise_at(
         .map(|i| i.sigma)
         .fold(f64::NEG_INFINITY, f64::max);
     let gear_sigma = candidate.as_ref().map(|c| c.2);
-    let evidence = evidence_ratio(gear_sigma, other_sigma, threshold);
+    let evidence = evidence_ratio_with(gear_sigma, other_sigma, threshold, beta);
     others.retain(|i| i.sigma > threshold);
     others.sort_by(|a, b| b.sigma.total_cmp(&a.sigma));
     let named = candidate.as_ref().filter(|_| alarm && evidence > 0.0);
@@ -266,6 +296,113 @@ pub fn localise_at(
         other_sigma,
         evidence_ratio: evidence,
         other_anomalies: others.into_iter().cloned().collect(),
+    }
+}
+
+/// The localisation of one channel of a recording, under the recording's threshold and
+/// [`RECORDING_COEXISTING_WEIGHT`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChannelLocalisation {
+    /// The channel (sensor).
+    pub channel: String,
+    /// Its localisation.
+    pub localisation: Localisation,
+}
+
+/// One verdict per recording from several sensors ([`localise_recording`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecordingLocalisation {
+    /// The verdict: `alarm` and `sigma` over every channel's alarm indicators, `threshold` the
+    /// recording's; the candidate, the evidence and the other anomalies those of the deciding
+    /// channel.
+    #[serde(flatten)]
+    pub verdict: Localisation,
+    /// The deciding channel: the one with the largest evidence ratio (`None` without one).
+    pub channel: Option<String>,
+    /// Every channel under the recording's threshold and weight.
+    pub channels: Vec<ChannelLocalisation>,
+}
+
+/// One verdict for a recording from the indicators of each of its sensors (`channels`: name
+/// and indicators, each channel's σ in its own calibration), with the recording's alarm
+/// threshold `threshold` (for [`alarm_threshold`]'s guarantee, `K` counts the alarm
+/// indicators of *every* channel: a new healthy recording then alarms on any of them with
+/// probability at most [`FALSE_ALARM_RATE`]).
+///
+/// 1. **Alarm** when the largest alarm indicator of any channel exceeds `threshold`.
+/// 2. Each channel is localised on its own ([`localise_with`], `threshold`,
+///    [`RECORDING_COEXISTING_WEIGHT`]): its candidate gear against the other anomalies *that
+///    sensor* sees. A σ is comparable only within one sensor's calibration, and a fault
+///    close to one sensor dominates it.
+/// 3. The **deciding channel** is the one with the largest evidence ratio: the gear is named
+///    when some sensor sees its own orders as the largest anomaly (β = 1); `other` when none
+///    does. The recording's evidence ratio is that largest one (what evaluations rank).
+///
+/// With one channel this is [`localise_with`] at [`RECORDING_COEXISTING_WEIGHT`]. An empty
+/// `channels` gives a healthy verdict without a candidate.
+pub fn localise_recording(
+    file: &str,
+    channels: &[(String, Vec<Indicator>)],
+    shafts: &[(String, Vec<u32>)],
+    threshold: f64,
+) -> RecordingLocalisation {
+    let per: Vec<ChannelLocalisation> = channels
+        .iter()
+        .map(|(c, ind)| ChannelLocalisation {
+            channel: c.clone(),
+            localisation: localise_with(file, ind, shafts, threshold, RECORDING_COEXISTING_WEIGHT),
+        })
+        .collect();
+    let sigma = per
+        .iter()
+        .map(|c| c.localisation.sigma)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let alarm = sigma > threshold;
+    let best = per
+        .iter()
+        .filter(|c| c.localisation.candidate.is_some())
+        .max_by(|a, b| {
+            a.localisation
+                .evidence_ratio
+                .total_cmp(&b.localisation.evidence_ratio)
+        });
+    let mut verdict = match best {
+        Some(c) => c.localisation.clone(),
+        None => Localisation {
+            file: file.to_string(),
+            alarm,
+            threshold,
+            kind: Kind::Healthy,
+            shaft: None,
+            teeth: None,
+            sigma,
+            gear_sigma: None,
+            candidate: None,
+            other_sigma: f64::NEG_INFINITY,
+            evidence_ratio: f64::NEG_INFINITY,
+            other_anomalies: Vec::new(),
+        },
+    };
+    verdict.alarm = alarm;
+    verdict.sigma = sigma;
+    let named = alarm && verdict.candidate.is_some() && verdict.evidence_ratio > 0.0;
+    verdict.kind = match (alarm, named) {
+        (false, _) => Kind::Healthy,
+        (true, true) => Kind::Gear,
+        (true, false) => Kind::Other,
+    };
+    if named {
+        let (s, z) = verdict.candidate.clone().unzip();
+        verdict.shaft = s;
+        verdict.teeth = z;
+    } else {
+        verdict.shaft = None;
+        verdict.teeth = None;
+    }
+    RecordingLocalisation {
+        verdict,
+        channel: best.map(|c| c.channel.clone()),
+        channels: per,
     }
 }
 
@@ -372,6 +509,75 @@ mod tests {
             .collect();
         let l = localise("f", &v1, &shafts());
         assert_eq!((l.kind, l.teeth), (Kind::Gear, Some(48)));
+    }
+
+    /// The recording rule on constructed two-sensor indicator sets. Independent reference:
+    /// the inequalities worked by hand at T = 5, β = 1 per sensor.
+    #[test]
+    fn one_verdict_per_recording_names_the_gear_where_one_sensor_sees_it_dominate() {
+        let chan = |own24: f64, own40: f64, ord_in: f64| {
+            vec![
+                ind("input", Some(16), "sensitive", 2.0),
+                ind("input", None, "shaft_orders", ord_in),
+                ind("idler", Some(48), "sensitive", 1.0),
+                ind("idler", Some(24), "sensitive", own24),
+                ind("idler", Some(24), "own", own24),
+                ind("idler", None, "shaft_orders", 0.0),
+                ind("output", Some(40), "sensitive", own40),
+                ind("output", Some(40), "own", own40),
+                ind("output", None, "shaft_orders", 0.0),
+            ]
+        };
+        let rec = |a: Vec<Indicator>, b: Vec<Indicator>| {
+            localise_recording(
+                "r",
+                &[("input_side".into(), a), ("output_side".into(), b)],
+                &shafts(),
+                ALARM_SIGMA,
+            )
+        };
+        // A gear fault beside a shaft fault near the input sensor: there the shaft's orders
+        // outweigh the gear (ln(72/5) < ln(240/5)); the output sensor sees the gear dominate
+        // (600σ against 130σ): named, decided by the output side, σ the largest of both.
+        let r = rec(chan(72.0, 1.0, 240.0), chan(600.0, 100.0, 130.0));
+        assert_eq!(
+            (r.verdict.kind, r.verdict.shaft.as_deref(), r.verdict.teeth),
+            (Kind::Gear, Some("idler"), Some(24))
+        );
+        assert_eq!(r.channel.as_deref(), Some("output_side"));
+        assert_eq!(r.verdict.sigma, 600.0);
+        assert!((r.verdict.evidence_ratio - (120f64.ln() - 26f64.ln())).abs() < 1e-12);
+        assert_eq!(r.channels.len(), 2);
+        assert_eq!(r.channels[0].localisation.kind, Kind::Other);
+        // A rebuild that moves the gear's own orders less than a shaft fault in *every*
+        // sensor (20 < 110, 50 < 73) is `other`, though the per-channel rule (β = ½) names the
+        // gear on the output side: ln(50/5) = 2.30 > ½·ln(73/5) = 1.34.
+        let r = rec(chan(20.0, 1.0, 110.0), chan(50.0, 1.0, 73.0));
+        assert_eq!((r.verdict.alarm, r.verdict.kind), (true, Kind::Other));
+        assert_eq!(r.verdict.teeth, None);
+        assert!(r.verdict.evidence_ratio < 0.0);
+        let one = localise_at("r", &chan(50.0, 1.0, 73.0), &shafts(), ALARM_SIGMA);
+        assert_eq!((one.kind, one.teeth), (Kind::Gear, Some(24)));
+        // The alarm takes every sensor: quiet on one (4σ), 6σ of shaft orders on the other.
+        let r = rec(chan(4.0, 1.0, 1.0), chan(1.0, 1.0, 6.0));
+        assert_eq!((r.verdict.alarm, r.verdict.kind), (true, Kind::Other));
+        let r = rec(chan(4.0, 1.0, 1.0), chan(1.0, 1.0, 3.0));
+        assert_eq!((r.verdict.alarm, r.verdict.kind), (false, Kind::Healthy));
+        // One sensor: the per-channel rule at β = 1.
+        let solo = localise_recording(
+            "r",
+            &[("input_side".into(), chan(20.0, 1.0, 60.0))],
+            &shafts(),
+            ALARM_SIGMA,
+        );
+        let direct = localise_with("r", &chan(20.0, 1.0, 60.0), &shafts(), ALARM_SIGMA, 1.0);
+        assert_eq!(solo.verdict, direct);
+        assert_eq!(solo.verdict.kind, Kind::Other);
+        assert!(
+            localise_recording("r", &[], &shafts(), ALARM_SIGMA)
+                .channel
+                .is_none()
+        );
     }
 
     #[test]
