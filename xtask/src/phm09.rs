@@ -29,6 +29,8 @@ const CASES: [(u32, &str, &str); 6] = [
 const SPEEDS: [u32; 2] = [30, 50];
 const LOADS: [&str; 2] = ["High", "Low"];
 const CHANNELS: [&str; 2] = ["input_side", "output_side"];
+/// The channel column of the per-recording rows.
+const RECORDING: &str = "both";
 
 /// Options of the study.
 pub struct Options {
@@ -202,36 +204,38 @@ pub fn run(opts: &Options) -> Result<(), String> {
         None => gearlab::build()?,
     };
     let rig = root().join("configs/phm09-helical.toml");
-    // (train run, channel) -> evaluation summary.
+    // (train run, channel) -> evaluation summary; train run -> per-recording summary.
     let mut evs: BTreeMap<(u32, &str), Value> = BTreeMap::new();
+    let mut recs: BTreeMap<u32, Value> = BTreeMap::new();
     for train in [1u32, 2] {
         let mpath = opts.out.join(format!("manifest-train-run{train}.csv"));
         std::fs::write(&mpath, manifest(&opts.data, train))
             .map_err(|e| format!("cannot write {}: {e}", mpath.display()))?;
+        let out = opts.out.join(format!("train-run{train}"));
+        let mut args: Vec<String> = vec![
+            "evaluate".into(),
+            "--rig".into(),
+            rig.display().to_string(),
+            "--manifest".into(),
+            mpath.display().to_string(),
+            "--shaft".into(),
+            "idler".into(),
+            "--gear".into(),
+            "24".into(),
+            "--out".into(),
+            out.display().to_string(),
+        ];
         for ch in CHANNELS {
-            let out = opts.out.join(format!("train-run{train}-{ch}"));
-            let v = gearlab::run_json(
-                &exe,
-                &[
-                    "evaluate".into(),
-                    "--rig".into(),
-                    rig.display().to_string(),
-                    "--manifest".into(),
-                    mpath.display().to_string(),
-                    "--shaft".into(),
-                    "idler".into(),
-                    "--gear".into(),
-                    "24".into(),
-                    "--channel".into(),
-                    ch.into(),
-                    "--out".into(),
-                    out.display().to_string(),
-                ],
-            )?;
-            evs.insert((train, ch), v["summary"].clone());
+            args.push("--channel".into());
+            args.push(ch.into());
         }
+        let v = gearlab::run_json(&exe, &args)?;
+        for ch in CHANNELS {
+            evs.insert((train, ch), v["summary"]["channels"][ch].clone());
+        }
+        recs.insert(train, v["summary"]["recording"].clone());
     }
-    let md = table(&evs);
+    let md = table(&evs, &recs);
     let path = opts.out.join("study.md");
     std::fs::write(&path, &md).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     println!("{md}");
@@ -239,13 +243,50 @@ pub fn run(opts: &Options) -> Result<(), String> {
     Ok(())
 }
 
-fn table(evs: &BTreeMap<(u32, &str), Value>) -> String {
+/// The acceptance figures of one set of outcomes: (healthy quiet, healthy median σ, gear
+/// named, other, named with a coexisting anomaly listed) as `n/d (p %)` strings.
+fn figures(all: &[&Outcome]) -> [String; 5] {
+    let is_gear_case = |c: u32| matches!(c, 2 | 3 | 5);
+    let healthy: Vec<&&Outcome> = all.iter().filter(|o| o.case == 1).collect();
+    let gear: Vec<&&Outcome> = all.iter().filter(|o| is_gear_case(o.case)).collect();
+    let other: Vec<&&Outcome> = all.iter().filter(|o| matches!(o.case, 4 | 6)).collect();
+    let named: Vec<&&&Outcome> = gear.iter().filter(|o| o.expect_ok).collect();
+    [
+        frac(healthy.iter().filter(|o| !o.alarm).count(), healthy.len()),
+        format!(
+            "{:.2}",
+            median(healthy.iter().map(|o| o.file_sigma).collect())
+        ),
+        frac(gear.iter().filter(|o| o.expect_ok).count(), gear.len()),
+        frac(
+            other
+                .iter()
+                .filter(|o| o.alarm && o.kind == "other")
+                .count(),
+            other.len(),
+        ),
+        frac(
+            named.iter().filter(|o| o.n_other_anomalies > 0).count(),
+            named.len(),
+        ),
+    ]
+}
+
+fn table(evs: &BTreeMap<(u32, &str), Value>, recs: &BTreeMap<u32, Value>) -> String {
     let mut md = String::from(
         "| case | speed | load | split (train run) | channel | AUC | median σ | alarm | kind | gear |\n\
          | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
-    let mut all: Vec<(u32, &str, Outcome)> = Vec::new();
+    // Per channel, then per recording (channel `both`).
+    let mut rows: BTreeMap<(u32, &str), &Value> = BTreeMap::new();
     for ((train, ch), ev) in evs {
+        rows.insert((*train, ch), ev);
+    }
+    for (train, ev) in recs {
+        rows.insert((*train, RECORDING), ev);
+    }
+    let mut all: Vec<(u32, &str, Outcome)> = Vec::new();
+    for ((train, ch), ev) in &rows {
         for o in outcomes(ev) {
             all.push((*train, ch, o));
         }
@@ -253,7 +294,7 @@ fn table(evs: &BTreeMap<(u32, &str), Value>) -> String {
     for (c, _, _) in CASES {
         for s in SPEEDS {
             for l in LOADS {
-                for ((train, ch), ev) in evs {
+                for ((train, ch), ev) in &rows {
                     let aucs = cell_aucs(ev);
                     let mine: Vec<&Outcome> = all
                         .iter()
@@ -296,58 +337,61 @@ fn table(evs: &BTreeMap<(u32, &str), Value>) -> String {
             }
         }
     }
-    let healthy: Vec<&Outcome> = all.iter().map(|x| &x.2).filter(|o| o.case == 1).collect();
-    let gear: Vec<&Outcome> = all
+    let per_channel: Vec<&Outcome> = all
         .iter()
+        .filter(|x| x.1 != RECORDING)
         .map(|x| &x.2)
-        .filter(|o| is_gear_case(o.case))
         .collect();
-    let other: Vec<&Outcome> = all
+    let per_recording: Vec<&Outcome> = all
         .iter()
+        .filter(|x| x.1 == RECORDING)
         .map(|x| &x.2)
-        .filter(|o| matches!(o.case, 4 | 6))
         .collect();
-    md.push_str("\n| acceptance figure | target | reached |\n| --- | --- | --- |\n");
+    let fc = figures(&per_channel);
+    let fr = figures(&per_recording);
+    md.push_str(
+        "\n| acceptance figure | target | per channel (each sensor judged alone) | per recording (one verdict from both sensors) |\n| --- | --- | --- | --- |\n",
+    );
     md.push_str(&format!(
-        "| sensitive-HI AUC, cases 2, 3, 5 vs held-out healthy (per case × speed × load × split × channel) | ≥ 0.99 everywhere | min {min_auc:.3}; {} cells ≥ 0.99 |\n",
+        "| sensitive-HI AUC, cases 2, 3, 5 vs held-out healthy (per case × speed × load × split × channel) | ≥ 0.99 everywhere | min {min_auc:.3}; {} cells ≥ 0.99 | - |\n",
         frac(n_auc_ok, n_auc)
     ));
-    md.push_str(&format!(
-        "| held-out healthy files with alarm = false | ≥ 90 % | {} |\n",
-        frac(healthy.iter().filter(|o| !o.alarm).count(), healthy.len())
-    ));
-    md.push_str(&format!(
-        "| held-out healthy median σ (idler/24 sensitive, file σ) | < 3 | {:.2} |\n",
-        median(healthy.iter().map(|o| o.file_sigma).collect())
-    ));
-    md.push_str(&format!(
-        "| gear-fault files (2, 3, 5): alarm, kind = gear, idler/24 | ≥ 90 % | {} |\n",
-        frac(gear.iter().filter(|o| o.expect_ok).count(), gear.len())
-    ));
-    md.push_str(&format!(
-        "| no-gear-fault files (4, 6): alarm and kind = other | ≥ 80 % | {} |\n",
-        frac(
-            other
-                .iter()
-                .filter(|o| o.alarm && o.kind == "other")
-                .count(),
-            other.len()
-        )
-    ));
-    let named: Vec<&&Outcome> = gear.iter().filter(|o| o.expect_ok).collect();
-    md.push_str(&format!(
-        "| gear-fault files named idler/24 with a coexisting anomaly listed | (information) | {} |\n",
-        frac(
-            named.iter().filter(|o| o.n_other_anomalies > 0).count(),
-            named.len()
-        )
-    ));
-    for ((train, ch), ev) in evs {
+    let labels = [
+        ("held-out healthy files with alarm = false", "≥ 90 %"),
+        (
+            "held-out healthy median σ (idler/24 sensitive, file σ; per recording the larger of the channels)",
+            "< 3",
+        ),
+        (
+            "gear-fault files (2, 3, 5): alarm, kind = gear, idler/24",
+            "≥ 90 %",
+        ),
+        (
+            "no-gear-fault files (4, 6): alarm and kind = other",
+            "≥ 80 %",
+        ),
+        (
+            "gear-fault files named idler/24 with a coexisting anomaly listed",
+            "(information)",
+        ),
+    ];
+    for (i, (what, target)) in labels.iter().enumerate() {
+        md.push_str(&format!("| {what} | {target} | {} | {} |\n", fc[i], fr[i]));
+    }
+    let auc_of = |ev: &Value| {
+        ev["gear_evidence_auc"]
+            .as_f64()
+            .map_or("-".into(), |a| format!("{a:.3}"))
+    };
+    for train in [1u32, 2] {
+        let chans: Vec<String> = CHANNELS
+            .iter()
+            .map(|ch| format!("{ch} {}", evs.get(&(train, *ch)).map_or("-".into(), auc_of)))
+            .collect();
         md.push_str(&format!(
-            "| gear-evidence AUC (evidence ratio) 2, 3, 5 vs 4, 6 (train run {train}, {ch}) | ≥ 0.9 | {} |\n",
-            ev["gear_evidence_auc"]
-                .as_f64()
-                .map_or("-".into(), |a| format!("{a:.3}"))
+            "| gear-evidence AUC (evidence ratio) 2, 3, 5 vs 4, 6 (train run {train}) | ≥ 0.9 | {} | {} |\n",
+            chans.join(", "),
+            recs.get(&train).map_or("-".into(), auc_of)
         ));
     }
     let thresholds: Vec<String> = evs
@@ -361,6 +405,15 @@ fn table(evs: &BTreeMap<(u32, &str), Value>) -> String {
                 .collect();
             format!("train run {train}, {ch}: {}", t.join(", "))
         })
+        .chain(recs.iter().map(|(train, ev)| {
+            let t: Vec<String> = ev["alarm_thresholds"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .map(|t| t.as_f64().map_or("∞".into(), |t| format!("{t:.2}")))
+                .collect();
+            format!("train run {train}, per recording: {}", t.join(", "))
+        }))
         .collect();
     md.push_str(&format!(
         "\nAlarm thresholds (file σ; Student-t bound, false-alarm rate {} per file): {}.\n",

@@ -60,9 +60,11 @@ pub struct Args {
     /// Rig description (TOML).
     #[arg(long)]
     pub rig: PathBuf,
-    /// Vibration channel (default: the rig's default channel).
+    /// Vibration channel (default: the rig's default channel). Repeatable with `--manifest`:
+    /// each channel is evaluated on its own, and a per-recording verdict from all of them
+    /// (one localisation per file, `docs/detector.md` §10) is added.
     #[arg(long)]
-    pub channel: Option<String>,
+    pub channel: Vec<String>,
     /// Shaft whose gears are evaluated (default: the rig's default shaft).
     #[arg(long)]
     pub shaft: Option<String>,
@@ -177,6 +179,9 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         }
         args.gear.clone()
     };
+    if args.channel.len() > 1 {
+        bail!("several --channel need --manifest (the file-level evaluation)");
+    }
     let states_in: Vec<(String, Vec<PathBuf>)> = args
         .states
         .iter()
@@ -205,7 +210,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             f,
             &rig,
             &shaft,
-            args.channel.as_deref(),
+            args.channel.first().map(String::as_str),
             args.revs_per_block,
             spr,
         )?;
@@ -416,10 +421,23 @@ fn shaft_and_teeth(args: &Args, rig: &order_tracking::Rig) -> anyhow::Result<(St
     Ok((shaft, teeth))
 }
 
-/// The file-level, condition-aware evaluation from a manifest.
+/// One channel's file-level evaluation.
+struct ChannelRun {
+    channel: String,
+    /// The summary (`evaluation.json`).
+    summary: serde_json::Value,
+    text: String,
+    outcomes: Vec<FileOutcome>,
+    scored: Vec<crate::cmd::score::Scored>,
+    csv_path: PathBuf,
+    json_path: PathBuf,
+}
+
+/// The file-level, condition-aware evaluation from a manifest: each `--channel` on its own
+/// (written to `--out` with one channel, to `--out/CHANNEL/` with several) and, with several,
+/// one verdict per recording from all of them (`--out/evaluation.json`, `recording`).
 fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Report> {
     let rig = load_rig(&args.rig)?;
-    let shafts: Vec<String> = rig.shafts.keys().cloned().collect();
     let (shaft, teeth_on_shaft) = shaft_and_teeth(args, &rig)?;
     let gear = match args.gear.as_slice() {
         [] => teeth_on_shaft.first().copied().unwrap_or(0),
@@ -430,8 +448,242 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
     if args.revs_per_block == 0 {
         bail!("--revs-per-block must be at least 1");
     }
-    let channel = channel_of(&rig, args.channel.as_deref())?;
+    let channels: Vec<String> = if args.channel.is_empty() {
+        vec![channel_of(&rig, None)?]
+    } else {
+        let mut v: Vec<String> = Vec::new();
+        for c in &args.channel {
+            if v.contains(c) {
+                bail!("--channel {c} given twice");
+            }
+            v.push(channel_of(&rig, Some(c))?);
+        }
+        v
+    };
     let inputs = manifest_inputs(manifest, ManifestNeeds { state: true })?;
+    if channels.len() == 1 {
+        let run = run_channel(
+            args,
+            &rig,
+            manifest,
+            &inputs,
+            &channels[0],
+            &args.out,
+            gear,
+            ctx,
+        )?;
+        return Ok(Report::new(
+            json!({
+                "csv": run.csv_path.display().to_string(),
+                "json": run.json_path.display().to_string(),
+                "summary": run.summary,
+            }),
+            run.text,
+        ));
+    }
+    let mut runs = Vec::new();
+    for c in &channels {
+        runs.push(run_channel(
+            args,
+            &rig,
+            manifest,
+            &inputs,
+            c,
+            &args.out.join(c),
+            gear,
+            ctx,
+        )?);
+    }
+    recording_report(args, &rig, manifest, &shaft, gear, &runs)
+}
+
+/// The per-recording verdicts of several channels' runs (the same test files in the same
+/// order): `diagnose_recording` per file, summarised like a channel (the evaluated HI's
+/// blocks of every channel pooled for the AUC, the largest file σ over the channels for the
+/// median σ).
+fn recording_report(
+    args: &Args,
+    rig: &order_tracking::Rig,
+    manifest: &Path,
+    shaft: &str,
+    gear: u32,
+    runs: &[ChannelRun],
+) -> anyhow::Result<Report> {
+    let first = runs
+        .first()
+        .ok_or_else(|| anyhow!("no channel evaluated"))?;
+    let mut outcomes = Vec::new();
+    let mut files_json = Vec::new();
+    let mut csv = String::from(
+        "file,state,condition,file_sigma,alarm,threshold,kind,shaft,teeth,largest_sigma,deciding_channel,evidence_ratio,expect,expect_ok\n",
+    );
+    let mut thresholds: Vec<f64> = Vec::new();
+    for (k, o0) in first.outcomes.iter().enumerate() {
+        let mut per = Vec::new();
+        for r in runs {
+            let o = r
+                .outcomes
+                .get(k)
+                .filter(|o| o.file == o0.file)
+                .ok_or_else(|| anyhow!("channel {}: test files differ", r.channel))?;
+            let sc = r
+                .scored
+                .get(k)
+                .ok_or_else(|| anyhow!("channel {}: test files differ", r.channel))?;
+            per.push((r.channel.clone(), o, &sc.diagnosis));
+        }
+        let diag: Vec<(String, &health_indicator::FileDiagnosis)> =
+            per.iter().map(|(c, _, d)| (c.clone(), *d)).collect();
+        let rec = health_indicator::diagnose_recording(&o0.file, &diag)?;
+        let t = rec.verdict.threshold;
+        if !thresholds.iter().any(|x| (x - t).abs() <= 1e-12 * t.abs()) {
+            thresholds.push(t);
+        }
+        let outcome = FileOutcome {
+            file: o0.file.clone(),
+            state: o0.state.clone(),
+            condition: o0.condition.clone(),
+            reference_speed_hz: o0.reference_speed_hz,
+            block_sigmas: per
+                .iter()
+                .flat_map(|(_, o, _)| o.block_sigmas.iter().copied())
+                .collect(),
+            file_sigma: per
+                .iter()
+                .map(|(_, o, _)| o.file_sigma)
+                .fold(f64::NEG_INFINITY, f64::max),
+            localisation: rec.verdict.clone(),
+            expect: o0.expect.clone(),
+        };
+        let l = &rec.verdict;
+        let ok = outcome.expect.as_ref().map(|e| e.matches(l));
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            outcome.file,
+            outcome.state,
+            outcome.condition,
+            outcome.file_sigma,
+            l.alarm,
+            l.threshold,
+            l.kind.name(),
+            l.shaft.clone().unwrap_or_default(),
+            l.teeth.map(|z| z.to_string()).unwrap_or_default(),
+            l.sigma,
+            rec.channel.clone().unwrap_or_default(),
+            l.evidence_ratio,
+            outcome
+                .expect
+                .as_ref()
+                .map(Expect::text)
+                .unwrap_or_default(),
+            ok.map(|b| b.to_string()).unwrap_or_default()
+        ));
+        let mut j = localisation_json(l, &outcome.condition);
+        j["file"] = json!(outcome.file);
+        j["state"] = json!(outcome.state);
+        j["file_sigma"] = json!(outcome.file_sigma);
+        j["deciding_channel"] = json!(rec.channel);
+        j["channels"] = json!(
+            rec.channels
+                .iter()
+                .map(|c| {
+                    let mut cj = localisation_json(&c.localisation, &outcome.condition);
+                    cj["channel"] = json!(c.channel);
+                    cj
+                })
+                .collect::<Vec<_>>()
+        );
+        j["expect"] = json!(outcome.expect.as_ref().map(Expect::text));
+        j["expect_ok"] = json!(ok);
+        files_json.push(j);
+        outcomes.push(outcome);
+    }
+    let ev = summarise_files(&outcomes)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let csv_path = args.out.join("recordings.csv");
+    let json_path = args.out.join("evaluation.json");
+    write_atomic(&csv_path, csv.as_bytes())?;
+    let recording = json!({
+        "channels": runs.iter().map(|r| r.channel.clone()).collect::<Vec<_>>(),
+        "coexisting_weight": health_indicator::RECORDING_COEXISTING_WEIGHT,
+        "alarm_thresholds": thresholds,
+        "states": ev.states, "cells": ev.cells, "gear_evidence_auc": ev.gear_evidence_auc,
+        "files": files_json,
+    });
+    let mut per_channel = serde_json::Map::new();
+    for r in runs {
+        per_channel.insert(r.channel.clone(), r.summary.clone());
+    }
+    let summary = json!({
+        "rig": rig.name, "shaft": shaft, "teeth": gear, "hi": args.hi,
+        "manifest": manifest.display().to_string(), "revs_per_block": args.revs_per_block,
+        "false_alarm_rate": health_indicator::FALSE_ALARM_RATE,
+        "channels": per_channel, "recording": recording,
+    });
+    write_json(&json_path, &summary)?;
+    let mut text = String::new();
+    for r in runs {
+        text.push_str(&r.text);
+    }
+    text.push_str(&format!(
+        "per recording ({} channels, one verdict per file; gear named where one sensor sees its own orders dominate, β = {})\n\
+         state            files    AUC  median σ  alarms  localisation\n",
+        runs.len(),
+        health_indicator::RECORDING_COEXISTING_WEIGHT
+    ));
+    for s in &ev.states {
+        text.push_str(&format!(
+            "{:16} {:5} {:>6} {:9.2} {:7.2} {:>13}\n",
+            s.state,
+            s.n_files,
+            s.auc.map_or("-".into(), |a| format!("{a:.3}")),
+            s.median_sigma,
+            s.alarm_rate,
+            s.localisation_accuracy
+                .map_or("-".into(), |a| format!("{a:.2}")),
+        ));
+    }
+    if let Some(a) = ev.gear_evidence_auc {
+        text.push_str(&format!(
+            "gear evidence AUC per recording (expect gear vs expect other): {a:.3}\n"
+        ));
+    }
+    text.push_str(&format!(
+        "recording alarm threshold {} σ (Bonferroni over every channel's indicators)\nwrote {}, {}\n",
+        thresholds
+            .iter()
+            .map(|t| format!("{t:.2}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        csv_path.display(),
+        json_path.display()
+    ));
+    Ok(Report::new(
+        json!({
+            "csv": csv_path.display().to_string(),
+            "json": json_path.display().to_string(),
+            "summary": summary,
+        }),
+        text,
+    ))
+}
+
+/// One channel's file-level evaluation, written to `out`.
+#[allow(clippy::too_many_arguments)]
+fn run_channel(
+    args: &Args,
+    rig: &order_tracking::Rig,
+    manifest: &Path,
+    inputs: &[Input],
+    channel: &str,
+    out: &Path,
+    gear: u32,
+    ctx: &Ctx,
+) -> anyhow::Result<ChannelRun> {
+    let shafts: Vec<String> = rig.shafts.keys().cloned().collect();
+    let (shaft, _) = shaft_and_teeth(args, rig)?;
+    let channel = channel.to_string();
     let state_of = |i: &Input| i.state.clone().unwrap_or_default();
     // Training files: `split = train`, else a seeded draw of the healthy files.
     let has_roles = inputs.iter().any(|i| i.role.is_some());
@@ -474,7 +726,7 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
         ));
         analysed[k] = Some(analyse_file(
             &inputs[k].path,
-            &rig,
+            rig,
             &shafts,
             &channel,
             args.revs_per_block,
@@ -487,7 +739,7 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
         .filter_map(|&k| analysed[k].clone())
         .collect();
     let (set, prov) = fit_analysed(
-        &rig,
+        rig,
         &args.rig,
         &channel,
         args.revs_per_block,
@@ -500,7 +752,7 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
     let mut outcomes = Vec::new();
     for k in (0..inputs.len()).filter(|k| !train_idx.contains(k)) {
         let input = &inputs[k];
-        let sc = score_file(&set, &prov, &rig, input, analysed[k].as_deref())?;
+        let sc = score_file(&set, &prov, rig, input, analysed[k].as_deref())?;
         let ind = sc
             .diagnosis
             .indicators
@@ -583,10 +835,9 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
         j["expect_ok"] = json!(ok);
         files_json.push(j);
     }
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    let csv_path = args.out.join("files.csv");
-    let json_path = args.out.join("evaluation.json");
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let csv_path = out.join("files.csv");
+    let json_path = out.join("evaluation.json");
     write_atomic(&csv_path, csv.as_bytes())?;
     let summary = json!({
         "rig": rig.name, "shaft": shaft, "teeth": gear, "hi": args.hi, "channel": channel,
@@ -658,12 +909,13 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
         csv_path.display(),
         json_path.display()
     ));
-    Ok(Report::new(
-        json!({
-            "csv": csv_path.display().to_string(),
-            "json": json_path.display().to_string(),
-            "summary": summary,
-        }),
+    Ok(ChannelRun {
+        channel,
+        summary,
         text,
-    ))
+        outcomes,
+        scored,
+        csv_path,
+        json_path,
+    })
 }
