@@ -442,3 +442,144 @@ fn manifest_errors_name_row_and_column() {
     let e = v["error"].as_str().unwrap();
     assert!(e.contains("row 1") && e.contains("`file`"), "{e}");
 }
+
+/// One verdict per recording from both accelerometers: a model per channel (each fitted on the
+/// two healthy clips, label `High`, two speed groups), every clip scored with both. Independent
+/// references: the closed-form threshold (two training recordings, ν = 1: the Cauchy quantile
+/// tan(π(p − ½)), Bonferroni over the 2 × 13 alarm indicators of both channels) and the
+/// rule's inequalities recomputed from the reported σ.
+#[test]
+fn score_with_a_model_per_channel_gives_one_verdict_per_recording() {
+    let dir = tmp("recording");
+    let clips = root().join("fixtures/phm09");
+    let train = write(
+        &dir,
+        "train.csv",
+        &format!(
+            "path,condition\n{0}/helical1_30hz_High_1_clip.zip,High\n{0}/helical1_50hz_High_1_clip.zip,High\n",
+            clips.display()
+        ),
+    );
+    let rig = root().join("configs/phm09-helical.toml");
+    let mut models = Vec::new();
+    for ch in ["input_side", "output_side"] {
+        let model = dir.join(format!("model-{ch}.json"));
+        let (ok, v) = gearlab(&[
+            "fit",
+            "--rig",
+            rig.to_str().unwrap(),
+            "--channel",
+            ch,
+            "--manifest",
+            train.to_str().unwrap(),
+            "--revs-per-block",
+            "2",
+            "--out",
+            model.to_str().unwrap(),
+        ]);
+        assert!(ok, "{v}");
+        models.push(model);
+    }
+    let test = write(
+        &dir,
+        "test.csv",
+        &format!(
+            "path,condition\n{0}/helical2_30hz_High_1_clip.zip,High\n{0}/helical2_50hz_High_1_clip.zip,High\n{0}/helical1_30hz_High_1_clip.zip,High\n",
+            clips.display()
+        ),
+    );
+    let (ok, v) = gearlab(&[
+        "score",
+        "--model",
+        models[0].to_str().unwrap(),
+        "--model",
+        models[1].to_str().unwrap(),
+        "--manifest",
+        test.to_str().unwrap(),
+    ]);
+    assert!(ok, "{v}");
+    let t26 = health_indicator::alarm_threshold(2, 26);
+    let closed = 1.5f64.sqrt() * (std::f64::consts::PI * (0.5 - 0.05 / 26.0)).tan();
+    assert!((t26 - closed).abs() < 1e-6 * closed);
+    assert!(t26 > health_indicator::alarm_threshold(2, 13));
+    let loc = v["localisation"].as_array().unwrap();
+    assert_eq!(loc.len(), 3);
+    for l in loc {
+        let t = l["threshold"].as_f64().unwrap();
+        assert!((t - t26).abs() < 1e-9 * t26, "{l}");
+        let chans = l["channels"].as_array().unwrap();
+        let names: Vec<&str> = chans
+            .iter()
+            .map(|c| c["channel"].as_str().unwrap())
+            .collect();
+        assert_eq!(names, ["input_side", "output_side"], "{l}");
+        // The recording's σ is the largest of both sensors', and each sensor's equals its own
+        // per-channel report's (same indicators, another threshold).
+        let sig = l["sigma"].as_f64().unwrap();
+        let mut largest = f64::NEG_INFINITY;
+        for c in chans {
+            let s = c["sigma"].as_f64().unwrap();
+            largest = largest.max(s);
+            let own = v["channels"][c["channel"].as_str().unwrap()]["localisation"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|x| x["file"] == l["file"])
+                .unwrap();
+            assert!((own["sigma"].as_f64().unwrap() - s).abs() < 1e-12, "{c}");
+            // β = 1 per sensor at the recording's threshold.
+            let g = c["gear_sigma"].as_f64().unwrap();
+            let o = c["other_sigma"].as_f64().unwrap();
+            let e = (g.max(1.0) / t).ln() - (o.max(1.0) / t).ln().max(0.0);
+            assert!(
+                (c["evidence_ratio"].as_f64().unwrap() - e).abs() < 1e-9,
+                "{c}"
+            );
+        }
+        assert_eq!(sig, largest, "{l}");
+        assert_eq!(l["alarm"].as_bool(), Some(sig > t), "{l}");
+        // The deciding channel carries the largest evidence ratio, which is the verdict's.
+        let e = l["evidence_ratio"].as_f64().unwrap();
+        let best = chans
+            .iter()
+            .max_by(|a, b| {
+                a["evidence_ratio"]
+                    .as_f64()
+                    .unwrap()
+                    .total_cmp(&b["evidence_ratio"].as_f64().unwrap())
+            })
+            .unwrap();
+        assert_eq!(l["deciding_channel"], best["channel"], "{l}");
+        assert_eq!(e, best["evidence_ratio"].as_f64().unwrap(), "{l}");
+        let kind = l["kind"].as_str().unwrap();
+        match (sig > t, e > 0.0) {
+            (false, _) => assert_eq!(kind, "healthy"),
+            (true, true) => assert_eq!(kind, "gear"),
+            (true, false) => assert_eq!(kind, "other"),
+        }
+    }
+    // The chipped clips stand clear of the healthy one on some sensor.
+    let sigma_of = |name: &str| {
+        loc.iter()
+            .find(|l| l["file"].as_str().unwrap().contains(name))
+            .unwrap()["sigma"]
+            .as_f64()
+            .unwrap()
+    };
+    let healthy = sigma_of("helical1_30hz");
+    for chipped in ["helical2_30hz", "helical2_50hz"] {
+        assert!(sigma_of(chipped) > healthy + 10.0, "{chipped}");
+    }
+    // Two models of one channel are refused.
+    let (ok, v) = gearlab(&[
+        "score",
+        "--model",
+        models[0].to_str().unwrap(),
+        "--model",
+        models[0].to_str().unwrap(),
+        "--manifest",
+        test.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(v["error"].as_str().unwrap().contains("input_side"), "{v}");
+}

@@ -39,7 +39,7 @@ use crate::cmd::fit::{
     Calibration, Input, ShaftBlocks, analyse_file, block_features, channel_of, file_name,
     fit_analysed, gear_ref, load_rig, manifest_inputs, shaft_blocks,
 };
-use crate::cmd::score::{localisation_json, report, score_file};
+use crate::cmd::score::{localisation_json, recording_json, report, score_file};
 use crate::output::{Report, write_atomic, write_json};
 use crate::plot::{Panel, Series, draw};
 
@@ -578,21 +578,10 @@ fn recording_report(
                 .unwrap_or_default(),
             ok.map(|b| b.to_string()).unwrap_or_default()
         ));
-        let mut j = localisation_json(l, &outcome.condition);
+        let mut j = recording_json(&rec, &outcome.condition);
         j["file"] = json!(outcome.file);
         j["state"] = json!(outcome.state);
         j["file_sigma"] = json!(outcome.file_sigma);
-        j["deciding_channel"] = json!(rec.channel);
-        j["channels"] = json!(
-            rec.channels
-                .iter()
-                .map(|c| {
-                    let mut cj = localisation_json(&c.localisation, &outcome.condition);
-                    cj["channel"] = json!(c.channel);
-                    cj
-                })
-                .collect::<Vec<_>>()
-        );
         j["expect"] = json!(outcome.expect.as_ref().map(Expect::text));
         j["expect_ok"] = json!(ok);
         files_json.push(j);

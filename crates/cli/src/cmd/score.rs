@@ -7,11 +7,12 @@
 
 use std::path::PathBuf;
 
-use health_indicator::{Localisation, ManifestNeeds};
+use anyhow::bail;
+use health_indicator::{Localisation, ManifestNeeds, RecordingLocalisation, diagnose_recording};
 use serde_json::json;
 
 use crate::cmd::Ctx;
-use crate::cmd::fit::{load_rig, manifest_inputs, plain_inputs};
+use crate::cmd::fit::{Input, load_rig, manifest_inputs, plain_inputs};
 use crate::output::Report;
 
 // The glue lives in gear-experiment (shared with the Python bindings).
@@ -21,9 +22,12 @@ pub use gear_experiment::health::{Scored, score_file};
 /// Arguments of `gearlab score`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Fitted models (from `gearlab fit`).
-    #[arg(long)]
-    pub model: PathBuf,
+    /// Fitted models (from `gearlab fit`). Repeatable, one model file per channel (each
+    /// fitted on its own `--channel`): every file is then scored with each, and `localisation`
+    /// holds one verdict per file from all the channels (`docs/detector.md` §10), with each
+    /// channel's own report under `channels`.
+    #[arg(long, required = true)]
+    pub model: Vec<PathBuf>,
     /// Measurements to score (condition label: the model's only label, or `default`).
     #[arg(required_unless_present = "manifest")]
     pub files: Vec<PathBuf>,
@@ -162,9 +166,141 @@ pub fn report(
     )
 }
 
+/// The JSON of one per-recording verdict: the verdict's localisation, the deciding channel
+/// and every channel's localisation under the recording's threshold.
+pub fn recording_json(r: &RecordingLocalisation, condition: &str) -> serde_json::Value {
+    let mut j = localisation_json(&r.verdict, condition);
+    j["deciding_channel"] = json!(r.channel);
+    j["channels"] = json!(
+        r.channels
+            .iter()
+            .map(|c| {
+                let mut cj = localisation_json(&c.localisation, condition);
+                cj["channel"] = json!(c.channel);
+                cj
+            })
+            .collect::<Vec<_>>()
+    );
+    j
+}
+
 /// Runs the subcommand.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
-    let (set, prov) = load_model(&args.model)?;
+    match args.model.as_slice() {
+        [one] => run_one(&args, one, ctx),
+        _ => run_channels(&args, ctx),
+    }
+}
+
+/// The inputs of `score`: the manifest's, or the plain files with the model's only label.
+fn inputs_of(args: &Args, set: &health_indicator::ModelSet) -> anyhow::Result<Vec<Input>> {
+    Ok(match &args.manifest {
+        Some(m) => manifest_inputs(m, ManifestNeeds::default())?,
+        None => {
+            let label = plain_label(set)?;
+            let mut v = plain_inputs(&args.files);
+            v.iter_mut().for_each(|i| i.label.clone_from(&label));
+            v
+        }
+    })
+}
+
+/// Several models, one per channel: each channel scored on its own, one verdict per file.
+fn run_channels(args: &Args, ctx: &Ctx) -> anyhow::Result<Report> {
+    let mut per: Vec<(String, Vec<Scored>, serde_json::Value)> = Vec::new();
+    let mut warnings = Vec::new();
+    let mut inputs: Option<Vec<Input>> = None;
+    for path in &args.model {
+        let (set, prov) = load_model(path)?;
+        if per.iter().any(|(c, _, _)| *c == prov.channel) {
+            bail!(
+                "--model {}: a second model of channel {} (give one model per channel)",
+                path.display(),
+                prov.channel
+            );
+        }
+        let (rig, rig_origin) = match &args.rig {
+            Some(p) => (load_rig(p)?, p.display().to_string()),
+            None => (
+                prov.rig.clone(),
+                format!("{} (recorded in the model)", prov.rig_path),
+            ),
+        };
+        warnings.extend(rig_warnings(&rig, &rig_origin));
+        let ins = match &inputs {
+            Some(v) => v.clone(),
+            None => inputs_of(args, &set)?,
+        };
+        let mut scored = Vec::with_capacity(ins.len());
+        for i in &ins {
+            if !ctx.json {
+                eprintln!(
+                    "score: {} ({}, {})",
+                    i.path.display(),
+                    i.label,
+                    prov.channel
+                );
+            }
+            scored.push(score_file(&set, &prov, &rig, i, None)?);
+        }
+        let (mut value, _) = report(&scored, &prov, args.all_features);
+        if let Some(w) = value.as_object_mut().and_then(|o| o.remove("warnings")) {
+            warnings.extend(
+                w.as_array()
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|w| w.as_str().map(|w| format!("{}: {w}", prov.channel))),
+            );
+        }
+        inputs = Some(ins);
+        per.push((prov.channel.clone(), scored, value));
+    }
+    let inputs = inputs.unwrap_or_default();
+    let mut localisation = Vec::new();
+    let mut text = String::new();
+    for (k, input) in inputs.iter().enumerate() {
+        let file = input.path.display().to_string();
+        let diag: Vec<(String, &health_indicator::FileDiagnosis)> = per
+            .iter()
+            .filter_map(|(c, sc, _)| sc.get(k).map(|s| (c.clone(), &s.diagnosis)))
+            .collect();
+        let rec = diagnose_recording(&file, &diag)?;
+        let mut j = recording_json(&rec, &input.label);
+        j["file"] = json!(file);
+        localisation.push(j);
+        let l = &rec.verdict;
+        let named = match (&l.shaft, l.teeth) {
+            (Some(sh), Some(z)) => format!(" {sh}/{z}"),
+            _ => String::new(),
+        };
+        text.push_str(&format!(
+            "{file}: alarm {} kind {}{named} (largest {:.2}σ over {} channels, threshold {:.2}σ; decided by {})\n",
+            l.alarm,
+            l.kind.name(),
+            l.sigma,
+            rec.channels.len(),
+            l.threshold,
+            rec.channel.as_deref().unwrap_or("-"),
+        ));
+    }
+    let mut channels = serde_json::Map::new();
+    for (c, _, v) in per {
+        channels.insert(c, v);
+    }
+    Ok(Report::new(
+        json!({
+            "localisation": localisation, "channels": channels,
+            "coexisting_weight": health_indicator::RECORDING_COEXISTING_WEIGHT,
+            "false_alarm_rate": health_indicator::FALSE_ALARM_RATE,
+        }),
+        text,
+    )
+    .with_warnings(warnings))
+}
+
+/// One model: the per-file report.
+fn run_one(args: &Args, model: &std::path::Path, ctx: &Ctx) -> anyhow::Result<Report> {
+    let (set, prov) = load_model(model)?;
     let (rig, rig_origin) = match &args.rig {
         Some(p) => (load_rig(p)?, p.display().to_string()),
         None => (
@@ -173,15 +309,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         ),
     };
     let mut warnings = rig_warnings(&rig, &rig_origin);
-    let inputs = match &args.manifest {
-        Some(m) => manifest_inputs(m, ManifestNeeds::default())?,
-        None => {
-            let label = plain_label(&set)?;
-            let mut v = plain_inputs(&args.files);
-            v.iter_mut().for_each(|i| i.label.clone_from(&label));
-            v
-        }
-    };
+    let inputs = inputs_of(args, &set)?;
     let mut scored = Vec::with_capacity(inputs.len());
     for i in &inputs {
         if !ctx.json {
