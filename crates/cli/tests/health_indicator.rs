@@ -583,3 +583,100 @@ fn score_with_a_model_per_channel_gives_one_verdict_per_recording() {
     assert!(!ok);
     assert!(v["error"].as_str().unwrap().contains("input_side"), "{v}");
 }
+
+/// `evaluate --manifest` with both channels: each channel's evaluation under `--out/CHANNEL/`
+/// and one verdict per recording in `--out/evaluation.json`. The held-out healthy file is a
+/// copy of a training clip (the clips hold one recording per condition), so its σ are
+/// in-sample: this checks the plumbing, not detection.
+#[test]
+fn evaluate_with_two_channels_adds_one_verdict_per_recording() {
+    let dir = tmp("ev-recording");
+    let clips = root().join("fixtures/phm09");
+    let copy = dir.join("healthy_copy.zip");
+    std::fs::copy(clips.join("helical1_30hz_High_1_clip.zip"), &copy).unwrap();
+    let m = write(
+        &dir,
+        "m.csv",
+        &format!(
+            "path,condition,state,split,expect\n\
+             {0}/helical1_30hz_High_1_clip.zip,High,healthy,train,healthy\n\
+             {0}/helical1_50hz_High_1_clip.zip,High,healthy,train,healthy\n\
+             {0}/helical2_30hz_High_1_clip.zip,High,chipped,test,idler/24\n\
+             {0}/helical2_50hz_High_1_clip.zip,High,chipped,test,idler/24\n\
+             {1},High,healthy,test,healthy\n",
+            clips.display(),
+            copy.display()
+        ),
+    );
+    let rig = root().join("configs/phm09-helical.toml");
+    let out = dir.join("ev");
+    let (ok, v) = gearlab(&[
+        "evaluate",
+        "--rig",
+        rig.to_str().unwrap(),
+        "--manifest",
+        m.to_str().unwrap(),
+        "--shaft",
+        "idler",
+        "--gear",
+        "24",
+        "--revs-per-block",
+        "2",
+        "--channel",
+        "input_side",
+        "--channel",
+        "output_side",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{v}");
+    let s = &v["summary"];
+    let rec = &s["recording"];
+    let t26 = health_indicator::alarm_threshold(2, 26);
+    assert_eq!(rec["alarm_thresholds"].as_array().unwrap().len(), 1);
+    assert!((rec["alarm_thresholds"][0].as_f64().unwrap() - t26).abs() < 1e-9 * t26);
+    let files = rec["files"].as_array().unwrap();
+    assert_eq!(files.len(), 3);
+    for f in files {
+        let mut largest = f64::NEG_INFINITY;
+        for ch in ["input_side", "output_side"] {
+            assert!(out.join(ch).join("evaluation.json").is_file());
+            let per = s["channels"][ch]["files"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|x| x["file"] == f["file"])
+                .unwrap();
+            largest = largest.max(per["sigma"].as_f64().unwrap());
+        }
+        assert_eq!(f["sigma"].as_f64().unwrap(), largest, "{f}");
+        assert!(f["deciding_channel"].is_string(), "{f}");
+    }
+    // Per state: the chipped state's blocks of both channels pooled against the healthy copy's.
+    let chipped = rec["states"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|x| x["state"] == "chipped")
+        .unwrap();
+    assert_eq!(chipped["n_files"], 2, "{chipped}");
+    assert!(out.join("recordings.csv").is_file());
+    // Several channels need the manifest evaluation.
+    let (ok, v) = gearlab(&[
+        "evaluate",
+        "--rig",
+        rig.to_str().unwrap(),
+        "--healthy",
+        clip("helical1_30hz_High_1").to_str().unwrap(),
+        "--state",
+        &format!("chipped={}", clip("helical2_30hz_High_1").display()),
+        "--channel",
+        "input_side",
+        "--channel",
+        "output_side",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(v["error"].as_str().unwrap().contains("--manifest"), "{v}");
+}
