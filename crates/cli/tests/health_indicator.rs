@@ -446,8 +446,8 @@ fn manifest_errors_name_row_and_column() {
 /// One verdict per recording from both accelerometers: a model per channel (each fitted on the
 /// two healthy clips, label `High`, two speed groups), every clip scored with both. Independent
 /// references: the closed-form threshold (two training recordings, ν = 1: the Cauchy quantile
-/// tan(π(p − ½)), Bonferroni over the 2 × 13 alarm indicators of both channels) and the
-/// rule's inequalities recomputed from the reported σ.
+/// tan(π(p − ½)), Bonferroni over the 13 alarm indicators of one channel: the recording alarms
+/// only where an indicator exceeds it on both) and the rule recomputed from the reported σ.
 #[test]
 fn score_with_a_model_per_channel_gives_one_verdict_per_recording() {
     let dir = tmp("recording");
@@ -498,28 +498,55 @@ fn score_with_a_model_per_channel_gives_one_verdict_per_recording() {
         test.to_str().unwrap(),
     ]);
     assert!(ok, "{v}");
-    let t26 = health_indicator::alarm_threshold(2, 26);
-    let closed = 1.5f64.sqrt() * (std::f64::consts::PI * (0.5 - 0.05 / 26.0)).tan();
-    assert!((t26 - closed).abs() < 1e-6 * closed);
-    assert!(t26 > health_indicator::alarm_threshold(2, 13));
+    let t13 = health_indicator::alarm_threshold(2, 13);
+    let closed = 1.5f64.sqrt() * (std::f64::consts::PI * (0.5 - 0.05 / 13.0)).tan();
+    assert!((t13 - closed).abs() < 1e-6 * closed);
+    // Per channel: (file, shaft, teeth, hi) -> σ, from each channel's own report.
+    let sigmas = |ch: &str| {
+        let mut m = std::collections::BTreeMap::new();
+        for i in v["channels"][ch]["indicators"].as_array().unwrap() {
+            for hi in ["traditional", "sensitive", "own", "shaft_orders"] {
+                if let Some(x) = i.get(hi) {
+                    m.insert(
+                        (
+                            i["file"].as_str().unwrap().to_string(),
+                            i["shaft"].as_str().unwrap().to_string(),
+                            i["teeth"].to_string(),
+                            hi,
+                        ),
+                        x["sigma"].as_f64().unwrap(),
+                    );
+                }
+            }
+        }
+        m
+    };
+    let (s_in, s_out) = (sigmas("input_side"), sigmas("output_side"));
+    assert!(s_in.len() > 3 * 10, "{}", s_in.len());
     let loc = v["localisation"].as_array().unwrap();
     assert_eq!(loc.len(), 3);
     for l in loc {
         let t = l["threshold"].as_f64().unwrap();
-        assert!((t - t26).abs() < 1e-9 * t26, "{l}");
+        assert!((t - t13).abs() < 1e-9 * t13, "{l}");
+        // The alarm statistic: over the indicators, the largest of the smaller σ of the two.
+        let stat = s_in
+            .iter()
+            .filter(|(k, _)| k.0 == l["file"].as_str().unwrap())
+            .map(|(k, a)| a.min(s_out[k]))
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(l["sigma"].as_f64().unwrap(), stat, "{l}");
         let chans = l["channels"].as_array().unwrap();
         let names: Vec<&str> = chans
             .iter()
             .map(|c| c["channel"].as_str().unwrap())
             .collect();
         assert_eq!(names, ["input_side", "output_side"], "{l}");
-        // The recording's σ is the largest of both sensors', and each sensor's equals its own
-        // per-channel report's (same indicators, another threshold).
+        // Each sensor's largest σ equals its own per-channel report's (same indicators, same
+        // threshold here), and bounds the recording's statistic.
         let sig = l["sigma"].as_f64().unwrap();
-        let mut largest = f64::NEG_INFINITY;
         for c in chans {
             let s = c["sigma"].as_f64().unwrap();
-            largest = largest.max(s);
+            assert!(sig <= s, "{l}");
             let own = v["channels"][c["channel"].as_str().unwrap()]["localisation"]
                 .as_array()
                 .unwrap()
@@ -536,7 +563,6 @@ fn score_with_a_model_per_channel_gives_one_verdict_per_recording() {
                 "{c}"
             );
         }
-        assert_eq!(sig, largest, "{l}");
         assert_eq!(l["alarm"].as_bool(), Some(sig > t), "{l}");
         // The deciding channel carries the largest evidence ratio, which is the verdict's.
         let e = l["evidence_ratio"].as_f64().unwrap();
@@ -558,7 +584,9 @@ fn score_with_a_model_per_channel_gives_one_verdict_per_recording() {
             (true, false) => assert_eq!(kind, "other"),
         }
     }
-    // The chipped clips stand clear of the healthy one on some sensor.
+    // The chipped clips stand clear of the healthy one on both sensors, by less than on
+    // either alone (4.6σ and 6.4σ against −0.3σ when this was written; 14σ and 28σ on the
+    // input side): the two sensors' largest σ sit on different indicators here.
     let sigma_of = |name: &str| {
         loc.iter()
             .find(|l| l["file"].as_str().unwrap().contains(name))
@@ -568,7 +596,7 @@ fn score_with_a_model_per_channel_gives_one_verdict_per_recording() {
     };
     let healthy = sigma_of("helical1_30hz");
     for chipped in ["helical2_30hz", "helical2_50hz"] {
-        assert!(sigma_of(chipped) > healthy + 10.0, "{chipped}");
+        assert!(sigma_of(chipped) > healthy + 3.0, "{chipped}");
     }
     // Two models of one channel are refused.
     let (ok, v) = gearlab(&[
@@ -632,24 +660,46 @@ fn evaluate_with_two_channels_adds_one_verdict_per_recording() {
     assert!(ok, "{v}");
     let s = &v["summary"];
     let rec = &s["recording"];
-    let t26 = health_indicator::alarm_threshold(2, 26);
+    let t13 = health_indicator::alarm_threshold(2, 13);
     assert_eq!(rec["alarm_thresholds"].as_array().unwrap().len(), 1);
-    assert!((rec["alarm_thresholds"][0].as_f64().unwrap() - t26).abs() < 1e-9 * t26);
+    assert!((rec["alarm_thresholds"][0].as_f64().unwrap() - t13).abs() < 1e-9 * t13);
     let files = rec["files"].as_array().unwrap();
     assert_eq!(files.len(), 3);
     for f in files {
-        let mut largest = f64::NEG_INFINITY;
-        for ch in ["input_side", "output_side"] {
-            assert!(out.join(ch).join("evaluation.json").is_file());
-            let per = s["channels"][ch]["files"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .find(|x| x["file"] == f["file"])
-                .unwrap();
-            largest = largest.max(per["sigma"].as_f64().unwrap());
-        }
-        assert_eq!(f["sigma"].as_f64().unwrap(), largest, "{f}");
+        let per: Vec<&serde_json::Value> = ["input_side", "output_side"]
+            .iter()
+            .map(|ch| {
+                assert!(out.join(ch).join("evaluation.json").is_file());
+                s["channels"][ch]["files"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .find(|x| x["file"] == f["file"])
+                    .unwrap()
+            })
+            .collect();
+        // Largest over the alarm indicators of the smaller σ of the two channels.
+        let stat = per[0]["indicators"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|i| i["hi"] != "images")
+            .map(|i| {
+                let other = per[1]["indicators"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .find(|j| {
+                        j["shaft"] == i["shaft"] && j["teeth"] == i["teeth"] && j["hi"] == i["hi"]
+                    })
+                    .unwrap();
+                i["sigma"]
+                    .as_f64()
+                    .unwrap()
+                    .min(other["sigma"].as_f64().unwrap())
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(f["sigma"].as_f64().unwrap(), stat, "{f}");
         assert!(f["deciding_channel"].is_string(), "{f}");
     }
     // Per state: the chipped state's blocks of both channels pooled against the healthy copy's.

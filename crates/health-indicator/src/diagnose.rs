@@ -429,10 +429,12 @@ pub fn diagnose(set: &ModelSet, f: &FileRecords) -> Result<FileDiagnosis> {
 }
 
 /// The alarm threshold of a recording diagnosed on several channels: [`alarm_threshold`] with
-/// `F` the fewest training recordings behind any channel's alarm indicator and `K` the alarm
-/// indicators of every channel together (Bonferroni over all of them: a new healthy recording
-/// alarms on any sensor with probability at most [`crate::FALSE_ALARM_RATE`]);
-/// [`ALARM_SIGMA`] when a channel has no file calibration (a version-1 model).
+/// `F` the fewest training recordings behind any channel's alarm indicator and `K` the most
+/// alarm indicators of one channel. The recording alarms only where an indicator exceeds it
+/// on *every* channel ([`crate::localise::localise_recording`]), which a healthy recording
+/// does with at most the probability that it does on one channel: no Bonferroni over the
+/// channels is needed. [`ALARM_SIGMA`] when a channel has no file calibration (a version-1
+/// model).
 pub fn recording_threshold(channels: &[&[FileIndicator]]) -> f64 {
     let mut f = usize::MAX;
     let mut k = 0;
@@ -440,7 +442,7 @@ pub fn recording_threshold(channels: &[&[FileIndicator]]) -> f64 {
         match alarm_recordings(ind) {
             Some((fi, ki)) => {
                 f = f.min(fi);
-                k += ki;
+                k = k.max(ki);
             }
             None => return ALARM_SIGMA,
         }

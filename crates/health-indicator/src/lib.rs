@@ -74,6 +74,7 @@ pub use localise::{
     ALARM_SIGMA, COEXISTING_WEIGHT, ChannelLocalisation, FALSE_ALARM_RATE, Indicator, Kind,
     Localisation, RECORDING_COEXISTING_WEIGHT, RecordingLocalisation, alarm_threshold,
     evidence_ratio, evidence_ratio_with, localise, localise_at, localise_recording, localise_with,
+    recording_alarm_statistic,
 };
 pub use models::{GearScore, ModelSet};
 

@@ -324,22 +324,30 @@ pub struct RecordingLocalisation {
 }
 
 /// One verdict for a recording from the indicators of each of its sensors (`channels`: name
-/// and indicators, each channel's σ in its own calibration), with the recording's alarm
-/// threshold `threshold` (for [`alarm_threshold`]'s guarantee, `K` counts the alarm
-/// indicators of *every* channel: a new healthy recording then alarms on any of them with
-/// probability at most [`FALSE_ALARM_RATE`]).
+/// and indicators, each channel's σ in its own calibration), at the alarm threshold
+/// `threshold` of one channel ([`alarm_threshold`] with `K` the alarm indicators of one
+/// channel, see below).
 ///
-/// 1. **Alarm** when the largest alarm indicator of any channel exceeds `threshold`.
+/// 1. **Alarm** when some alarm indicator (same shaft, gear and HI) exceeds `threshold` on
+///    *every* channel: the alarm statistic (`sigma`) is the largest over the indicators of
+///    their smallest σ over the channels. A new healthy recording exceeds `T` on every sensor
+///    with at most the probability that it does on any one of them, whatever the dependence
+///    between the sensors, so one channel's Bonferroni bound keeps the false-alarm rate
+///    [`FALSE_ALARM_RATE`] per recording without counting the channels. A change of the
+///    machine reaches every sensor on its casing; an excursion of one sensor alone (its
+///    mounting, its cable) does not alarm. With one channel this is the per-channel alarm.
 /// 2. Each channel is localised on its own ([`localise_with`], `threshold`,
 ///    [`RECORDING_COEXISTING_WEIGHT`]): its candidate gear against the other anomalies *that
 ///    sensor* sees. A σ is comparable only within one sensor's calibration, and a fault
 ///    close to one sensor dominates it.
 /// 3. The **deciding channel** is the one with the largest evidence ratio: the gear is named
-///    when some sensor sees its own orders as the largest anomaly (β = 1); `other` when none
-///    does. The recording's evidence ratio is that largest one (what evaluations rank).
+///    when the recording alarms and some sensor sees its own orders as the largest anomaly
+///    (β = 1); `other` when none does. The recording's evidence ratio is that largest one
+///    (what evaluations rank).
 ///
-/// With one channel this is [`localise_with`] at [`RECORDING_COEXISTING_WEIGHT`]. An empty
-/// `channels` gives a healthy verdict without a candidate.
+/// An indicator missing from a channel does not enter the alarm statistic. With one channel
+/// this is [`localise_with`] at [`RECORDING_COEXISTING_WEIGHT`]. An empty `channels` gives a
+/// healthy verdict without a candidate.
 pub fn localise_recording(
     file: &str,
     channels: &[(String, Vec<Indicator>)],
@@ -353,10 +361,7 @@ pub fn localise_recording(
             localisation: localise_with(file, ind, shafts, threshold, RECORDING_COEXISTING_WEIGHT),
         })
         .collect();
-    let sigma = per
-        .iter()
-        .map(|c| c.localisation.sigma)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let sigma = recording_alarm_statistic(channels);
     let alarm = sigma > threshold;
     let best = per
         .iter()
@@ -404,6 +409,25 @@ pub fn localise_recording(
         channel: best.map(|c| c.channel.clone()),
         channels: per,
     }
+}
+
+/// The alarm statistic of a recording ([`localise_recording`]): over the alarm indicators
+/// (every HI but `images`) present in every channel, the largest of their smallest σ over the
+/// channels; `-∞` without channels or common indicators.
+pub fn recording_alarm_statistic(channels: &[(String, Vec<Indicator>)]) -> f64 {
+    let Some((_, first)) = channels.first() else {
+        return f64::NEG_INFINITY;
+    };
+    first
+        .iter()
+        .filter(|i| i.hi != "images")
+        .filter_map(|i| {
+            channels
+                .iter()
+                .map(|(_, ind)| get(ind, &i.shaft, i.teeth, &i.hi))
+                .try_fold(f64::INFINITY, |m, v| v.map(|v| m.min(v)))
+        })
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 #[cfg(test)]
@@ -545,7 +569,9 @@ mod tests {
             (Kind::Gear, Some("idler"), Some(24))
         );
         assert_eq!(r.channel.as_deref(), Some("output_side"));
-        assert_eq!(r.verdict.sigma, 600.0);
+        // The alarm statistic: the largest over the indicators of the smaller σ of the two
+        // sensors: input shaft orders min(240, 130) = 130 (the 24T's own: min(72, 600) = 72).
+        assert_eq!(r.verdict.sigma, 130.0);
         assert!((r.verdict.evidence_ratio - (120f64.ln() - 26f64.ln())).abs() < 1e-12);
         assert_eq!(r.channels.len(), 2);
         assert_eq!(r.channels[0].localisation.kind, Kind::Other);
@@ -558,11 +584,15 @@ mod tests {
         assert!(r.verdict.evidence_ratio < 0.0);
         let one = localise_at("r", &chan(50.0, 1.0, 73.0), &shafts(), ALARM_SIGMA);
         assert_eq!((one.kind, one.teeth), (Kind::Gear, Some(24)));
-        // The alarm takes every sensor: quiet on one (4σ), 6σ of shaft orders on the other.
-        let r = rec(chan(4.0, 1.0, 1.0), chan(1.0, 1.0, 6.0));
-        assert_eq!((r.verdict.alarm, r.verdict.kind), (true, Kind::Other));
-        let r = rec(chan(4.0, 1.0, 1.0), chan(1.0, 1.0, 3.0));
+        // The alarm needs every sensor: 9σ of shaft orders on one sensor alone does not alarm
+        // (the per-channel rule would), 6σ and 9σ on both does, as `other`.
+        let r = rec(chan(1.0, 1.0, 1.0), chan(1.0, 1.0, 9.0));
         assert_eq!((r.verdict.alarm, r.verdict.kind), (false, Kind::Healthy));
+        assert_eq!(r.verdict.sigma, 2.0);
+        assert!(localise_at("r", &chan(1.0, 1.0, 9.0), &shafts(), ALARM_SIGMA).alarm);
+        let r = rec(chan(1.0, 1.0, 6.0), chan(1.0, 1.0, 9.0));
+        assert_eq!((r.verdict.alarm, r.verdict.kind), (true, Kind::Other));
+        assert_eq!(r.verdict.sigma, 6.0);
         // One sensor: the per-channel rule at β = 1.
         let solo = localise_recording(
             "r",
