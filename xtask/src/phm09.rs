@@ -5,10 +5,12 @@
 //! File-level splits: train on the healthy build's run 1 (its four files: 30 and 50 Hz, High
 //! and Low load), test its run 2 and both runs of every other build; then the reverse. One
 //! model per split mixes both speeds and loads (condition label = load, speed groups from the
-//! tachometer). Both accelerometers. Each split and channel is one `gearlab evaluate
-//! --manifest` (every file analysed once per run). Writes the manifests, each evaluation, and
-//! `study.md` (the table case × speed × load and the acceptance figures) under `--out`
-//! (default `target/phm09`).
+//! tachometer). Both accelerometers: each split is one `gearlab evaluate --manifest --channel
+//! input_side --channel output_side`, which evaluates each channel on its own and adds one
+//! verdict per recording from both. Writes the manifests, each evaluation
+//! (`train-runN/CHANNEL/` per channel, `train-runN/evaluation.json` with both and the
+//! per-recording verdicts), and `study.md` (the table case × speed × load, per channel and per
+//! recording, and the acceptance figures) under `--out` (default `target/phm09`).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -40,6 +40,9 @@
 //! 5. **Kind**: `healthy` without alarm; `gear` when `e > 0` (the gear is named, the other
 //!    anomalies listed beside it); `other` otherwise (the anomaly does not sit where a fault
 //!    of one gear puts it). Evaluations rank files by `e`.
+//! 6. **Recordings with several sensors** ([`localise_recording`]): one verdict per file, the
+//!    alarm where an indicator exceeds the threshold on every sensor, the gear named by the
+//!    sensor with the largest evidence ratio at β = [`RECORDING_COEXISTING_WEIGHT`] = 1.
 //!
 //! [`ShaftOrdersHi`]: crate::hi::ShaftOrdersHi
 
