@@ -487,3 +487,45 @@ pub fn diagnose_recording(
         .collect();
     Ok(localise_recording(file, &ind, &first.1.shafts, threshold))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fi(hi: &str, f: usize, calibration: &str) -> FileIndicator {
+        FileIndicator {
+            indicator: Indicator {
+                shaft: "idler".into(),
+                teeth: Some(24),
+                hi: hi.into(),
+                sigma: 1.0,
+            },
+            block_sigmas: vec![1.0],
+            calibration: calibration.into(),
+            n_training_files: f,
+            block_calibration: "leave_one_out".into(),
+            reference_speed_hz: Some(10.0),
+        }
+    }
+
+    /// The recording's threshold: one channel's bound (the most alarm indicators of one
+    /// channel, the fewest training recordings of any), not a Bonferroni over the channels.
+    #[test]
+    fn the_recording_threshold_is_one_channels_bound_at_the_fewest_recordings() {
+        let mut a: Vec<FileIndicator> = (0..13)
+            .map(|_| fi("sensitive", 4, "leave_one_part_out"))
+            .collect();
+        a.push(fi("images", 1, "leave_one_part_out"));
+        let b: Vec<FileIndicator> = (0..12)
+            .map(|_| fi("own", 3, "leave_one_file_out"))
+            .collect();
+        let t = recording_threshold(&[&a, &b]);
+        assert_eq!(t, alarm_threshold(3, 13));
+        assert!(t < alarm_threshold(3, 25));
+        // One channel alone: its own file threshold.
+        assert_eq!(recording_threshold(&[&a]), file_threshold(&a));
+        // A version-1 channel (block calibration): the fixed threshold.
+        let v1 = vec![fi("sensitive", 0, "block")];
+        assert_eq!(recording_threshold(&[&a, &v1]), ALARM_SIGMA);
+    }
+}
