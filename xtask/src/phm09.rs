@@ -433,6 +433,38 @@ mod tests {
     use super::*;
 
     #[test]
+    fn figures_count_each_group_against_its_own_target() {
+        let o = |case: u32, alarm: bool, kind: &str, ok: bool, sigma: f64| Outcome {
+            case,
+            speed: 30,
+            load: "High".into(),
+            alarm,
+            kind: kind.into(),
+            gear: "-".into(),
+            file_sigma: sigma,
+            expect_ok: ok,
+            n_other_anomalies: usize::from(ok),
+        };
+        let all = [
+            o(1, false, "healthy", true, 0.5),
+            o(1, true, "other", false, 9.0),
+            o(2, true, "gear", true, 20.0),
+            o(5, true, "other", false, 30.0),
+            o(4, true, "other", false, 40.0),
+            o(6, true, "gear", false, 50.0),
+            o(6, false, "healthy", false, 1.0),
+        ];
+        let refs: Vec<&Outcome> = all.iter().collect();
+        let f = figures(&refs);
+        assert_eq!(f[0], "1/2 (50 %)");
+        assert_eq!(f[1], "4.75");
+        assert_eq!(f[2], "1/2 (50 %)");
+        // `other` needs the alarm: the quiet build-6 file does not count.
+        assert_eq!(f[3], "1/3 (33 %)");
+        assert_eq!(f[4], "1/1 (100 %)");
+    }
+
+    #[test]
     fn manifests_split_by_run_and_names_parse_back() {
         let m = manifest(Path::new("/d"), 1);
         // 6 cases × 2 speeds × 2 loads × 2 runs, plus the header.
