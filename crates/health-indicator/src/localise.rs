@@ -315,7 +315,8 @@ pub struct ChannelLocalisation {
 /// One verdict per recording from several sensors ([`localise_recording`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RecordingLocalisation {
-    /// The verdict: `alarm` and `sigma` over every channel's alarm indicators, `threshold` the
+    /// The verdict: `alarm` and `sigma` from [`recording_alarm_statistic`] (an indicator
+    /// above the threshold on every channel), `threshold` the
     /// recording's; the candidate, the evidence and the other anomalies those of the deciding
     /// channel.
     #[serde(flatten)]

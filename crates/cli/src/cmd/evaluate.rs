@@ -639,7 +639,7 @@ fn recording_report(
         ));
     }
     text.push_str(&format!(
-        "recording alarm threshold {} σ (Bonferroni over every channel's indicators)\nwrote {}, {}\n",
+        "recording alarm threshold {} σ (one channel's bound; an indicator must exceed it on every channel)\nwrote {}, {}\n",
         thresholds
             .iter()
             .map(|t| format!("{t:.2}"))
