@@ -442,3 +442,291 @@ fn manifest_errors_name_row_and_column() {
     let e = v["error"].as_str().unwrap();
     assert!(e.contains("row 1") && e.contains("`file`"), "{e}");
 }
+
+/// One verdict per recording from both accelerometers: a model per channel (each fitted on the
+/// two healthy clips, label `High`, two speed groups), every clip scored with both. Independent
+/// references: the closed-form threshold (two training recordings, ν = 1: the Cauchy quantile
+/// tan(π(p − ½)), Bonferroni over the 13 alarm indicators of one channel: the recording alarms
+/// only where an indicator exceeds it on both) and the rule recomputed from the reported σ.
+#[test]
+fn score_with_a_model_per_channel_gives_one_verdict_per_recording() {
+    let dir = tmp("recording");
+    let clips = root().join("fixtures/phm09");
+    let train = write(
+        &dir,
+        "train.csv",
+        &format!(
+            "path,condition\n{0}/helical1_30hz_High_1_clip.zip,High\n{0}/helical1_50hz_High_1_clip.zip,High\n",
+            clips.display()
+        ),
+    );
+    let rig = root().join("configs/phm09-helical.toml");
+    let mut models = Vec::new();
+    for ch in ["input_side", "output_side"] {
+        let model = dir.join(format!("model-{ch}.json"));
+        let (ok, v) = gearlab(&[
+            "fit",
+            "--rig",
+            rig.to_str().unwrap(),
+            "--channel",
+            ch,
+            "--manifest",
+            train.to_str().unwrap(),
+            "--revs-per-block",
+            "2",
+            "--out",
+            model.to_str().unwrap(),
+        ]);
+        assert!(ok, "{v}");
+        models.push(model);
+    }
+    let test = write(
+        &dir,
+        "test.csv",
+        &format!(
+            "path,condition\n{0}/helical2_30hz_High_1_clip.zip,High\n{0}/helical2_50hz_High_1_clip.zip,High\n{0}/helical1_30hz_High_1_clip.zip,High\n",
+            clips.display()
+        ),
+    );
+    let (ok, v) = gearlab(&[
+        "score",
+        "--model",
+        models[0].to_str().unwrap(),
+        "--model",
+        models[1].to_str().unwrap(),
+        "--manifest",
+        test.to_str().unwrap(),
+    ]);
+    assert!(ok, "{v}");
+    let t13 = health_indicator::alarm_threshold(2, 13);
+    let closed = 1.5f64.sqrt() * (std::f64::consts::PI * (0.5 - 0.05 / 13.0)).tan();
+    assert!((t13 - closed).abs() < 1e-6 * closed);
+    // Per channel: (file, shaft, teeth, hi) -> σ, from each channel's own report.
+    let sigmas = |ch: &str| {
+        let mut m = std::collections::BTreeMap::new();
+        for i in v["channels"][ch]["indicators"].as_array().unwrap() {
+            for hi in ["traditional", "sensitive", "own", "shaft_orders"] {
+                if let Some(x) = i.get(hi) {
+                    m.insert(
+                        (
+                            i["file"].as_str().unwrap().to_string(),
+                            i["shaft"].as_str().unwrap().to_string(),
+                            i["teeth"].to_string(),
+                            hi,
+                        ),
+                        x["sigma"].as_f64().unwrap(),
+                    );
+                }
+            }
+        }
+        m
+    };
+    let (s_in, s_out) = (sigmas("input_side"), sigmas("output_side"));
+    assert!(s_in.len() > 3 * 10, "{}", s_in.len());
+    let loc = v["localisation"].as_array().unwrap();
+    assert_eq!(loc.len(), 3);
+    for l in loc {
+        let t = l["threshold"].as_f64().unwrap();
+        assert!((t - t13).abs() < 1e-9 * t13, "{l}");
+        // The alarm statistic: over the indicators, the largest of the smaller σ of the two.
+        let stat = s_in
+            .iter()
+            .filter(|(k, _)| k.0 == l["file"].as_str().unwrap())
+            .map(|(k, a)| a.min(s_out[k]))
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(l["sigma"].as_f64().unwrap(), stat, "{l}");
+        let chans = l["channels"].as_array().unwrap();
+        let names: Vec<&str> = chans
+            .iter()
+            .map(|c| c["channel"].as_str().unwrap())
+            .collect();
+        assert_eq!(names, ["input_side", "output_side"], "{l}");
+        // Each sensor's largest σ equals its own per-channel report's (same indicators, same
+        // threshold here), and bounds the recording's statistic.
+        let sig = l["sigma"].as_f64().unwrap();
+        for c in chans {
+            let s = c["sigma"].as_f64().unwrap();
+            assert!(sig <= s, "{l}");
+            let own = v["channels"][c["channel"].as_str().unwrap()]["localisation"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|x| x["file"] == l["file"])
+                .unwrap();
+            assert!((own["sigma"].as_f64().unwrap() - s).abs() < 1e-12, "{c}");
+            // β = 1 per sensor at the recording's threshold.
+            let g = c["gear_sigma"].as_f64().unwrap();
+            let o = c["other_sigma"].as_f64().unwrap();
+            let e = (g.max(1.0) / t).ln() - (o.max(1.0) / t).ln().max(0.0);
+            assert!(
+                (c["evidence_ratio"].as_f64().unwrap() - e).abs() < 1e-9,
+                "{c}"
+            );
+        }
+        assert_eq!(l["alarm"].as_bool(), Some(sig > t), "{l}");
+        // The deciding channel carries the largest evidence ratio, which is the verdict's.
+        let e = l["evidence_ratio"].as_f64().unwrap();
+        let best = chans
+            .iter()
+            .max_by(|a, b| {
+                a["evidence_ratio"]
+                    .as_f64()
+                    .unwrap()
+                    .total_cmp(&b["evidence_ratio"].as_f64().unwrap())
+            })
+            .unwrap();
+        assert_eq!(l["deciding_channel"], best["channel"], "{l}");
+        assert_eq!(e, best["evidence_ratio"].as_f64().unwrap(), "{l}");
+        let kind = l["kind"].as_str().unwrap();
+        match (sig > t, e > 0.0) {
+            (false, _) => assert_eq!(kind, "healthy"),
+            (true, true) => assert_eq!(kind, "gear"),
+            (true, false) => assert_eq!(kind, "other"),
+        }
+    }
+    // The chipped clips stand clear of the healthy one on both sensors, by less than on
+    // either alone (4.6σ and 6.4σ against −0.3σ when this was written; 14σ and 28σ on the
+    // input side): the two sensors' largest σ sit on different indicators here.
+    let sigma_of = |name: &str| {
+        loc.iter()
+            .find(|l| l["file"].as_str().unwrap().contains(name))
+            .unwrap()["sigma"]
+            .as_f64()
+            .unwrap()
+    };
+    let healthy = sigma_of("helical1_30hz");
+    for chipped in ["helical2_30hz", "helical2_50hz"] {
+        assert!(sigma_of(chipped) > healthy + 3.0, "{chipped}");
+    }
+    // Two models of one channel are refused.
+    let (ok, v) = gearlab(&[
+        "score",
+        "--model",
+        models[0].to_str().unwrap(),
+        "--model",
+        models[0].to_str().unwrap(),
+        "--manifest",
+        test.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(v["error"].as_str().unwrap().contains("input_side"), "{v}");
+}
+
+/// `evaluate --manifest` with both channels: each channel's evaluation under `--out/CHANNEL/`
+/// and one verdict per recording in `--out/evaluation.json`. The held-out healthy file is a
+/// copy of a training clip (the clips hold one recording per condition), so its σ are
+/// in-sample: this checks the plumbing, not detection.
+#[test]
+fn evaluate_with_two_channels_adds_one_verdict_per_recording() {
+    let dir = tmp("ev-recording");
+    let clips = root().join("fixtures/phm09");
+    let copy = dir.join("healthy_copy.zip");
+    std::fs::copy(clips.join("helical1_30hz_High_1_clip.zip"), &copy).unwrap();
+    let m = write(
+        &dir,
+        "m.csv",
+        &format!(
+            "path,condition,state,split,expect\n\
+             {0}/helical1_30hz_High_1_clip.zip,High,healthy,train,healthy\n\
+             {0}/helical1_50hz_High_1_clip.zip,High,healthy,train,healthy\n\
+             {0}/helical2_30hz_High_1_clip.zip,High,chipped,test,idler/24\n\
+             {0}/helical2_50hz_High_1_clip.zip,High,chipped,test,idler/24\n\
+             {1},High,healthy,test,healthy\n",
+            clips.display(),
+            copy.display()
+        ),
+    );
+    let rig = root().join("configs/phm09-helical.toml");
+    let out = dir.join("ev");
+    let (ok, v) = gearlab(&[
+        "evaluate",
+        "--rig",
+        rig.to_str().unwrap(),
+        "--manifest",
+        m.to_str().unwrap(),
+        "--shaft",
+        "idler",
+        "--gear",
+        "24",
+        "--revs-per-block",
+        "2",
+        "--channel",
+        "input_side",
+        "--channel",
+        "output_side",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{v}");
+    let s = &v["summary"];
+    let rec = &s["recording"];
+    let t13 = health_indicator::alarm_threshold(2, 13);
+    assert_eq!(rec["alarm_thresholds"].as_array().unwrap().len(), 1);
+    assert!((rec["alarm_thresholds"][0].as_f64().unwrap() - t13).abs() < 1e-9 * t13);
+    let files = rec["files"].as_array().unwrap();
+    assert_eq!(files.len(), 3);
+    for f in files {
+        let per: Vec<&serde_json::Value> = ["input_side", "output_side"]
+            .iter()
+            .map(|ch| {
+                assert!(out.join(ch).join("evaluation.json").is_file());
+                s["channels"][ch]["files"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .find(|x| x["file"] == f["file"])
+                    .unwrap()
+            })
+            .collect();
+        // Largest over the alarm indicators of the smaller σ of the two channels.
+        let stat = per[0]["indicators"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|i| i["hi"] != "images")
+            .map(|i| {
+                let other = per[1]["indicators"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .find(|j| {
+                        j["shaft"] == i["shaft"] && j["teeth"] == i["teeth"] && j["hi"] == i["hi"]
+                    })
+                    .unwrap();
+                i["sigma"]
+                    .as_f64()
+                    .unwrap()
+                    .min(other["sigma"].as_f64().unwrap())
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(f["sigma"].as_f64().unwrap(), stat, "{f}");
+        assert!(f["deciding_channel"].is_string(), "{f}");
+    }
+    // Per state: the chipped state's blocks of both channels pooled against the healthy copy's.
+    let chipped = rec["states"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|x| x["state"] == "chipped")
+        .unwrap();
+    assert_eq!(chipped["n_files"], 2, "{chipped}");
+    assert!(out.join("recordings.csv").is_file());
+    // Several channels need the manifest evaluation.
+    let (ok, v) = gearlab(&[
+        "evaluate",
+        "--rig",
+        rig.to_str().unwrap(),
+        "--healthy",
+        clip("helical1_30hz_High_1").to_str().unwrap(),
+        "--state",
+        &format!("chipped={}", clip("helical2_30hz_High_1").display()),
+        "--channel",
+        "input_side",
+        "--channel",
+        "output_side",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(v["error"].as_str().unwrap().contains("--manifest"), "{v}");
+}

@@ -12,7 +12,10 @@ use crate::features::Features;
 use crate::hi::{
     CalibrationMethod, HealthIndicator, OwnOrdersHi, SensitiveHi, ShaftOrdersHi, TraditionalHi,
 };
-use crate::localise::{ALARM_SIGMA, Indicator, Localisation, alarm_threshold, localise_at};
+use crate::localise::{
+    ALARM_SIGMA, Indicator, Localisation, RecordingLocalisation, alarm_threshold, localise_at,
+    localise_recording,
+};
 use crate::models::ModelSet;
 
 /// The records of one file on one shaft.
@@ -252,6 +255,8 @@ pub struct FileDiagnosis {
     pub localisation: Localisation,
     /// Speed warnings.
     pub warnings: Vec<String>,
+    /// The analysed shafts with the teeth of their gears (what the localisation knew).
+    pub shafts: Vec<(String, Vec<u32>)>,
 }
 
 impl FileDiagnosis {
@@ -419,5 +424,108 @@ pub fn diagnose(set: &ModelSet, f: &FileRecords) -> Result<FileDiagnosis> {
         indicators,
         localisation,
         warnings,
+        shafts,
     })
+}
+
+/// The alarm threshold of a recording diagnosed on several channels: [`alarm_threshold`] with
+/// `F` the fewest training recordings behind any channel's alarm indicator and `K` the most
+/// alarm indicators of one channel. The recording alarms only where an indicator exceeds it
+/// on *every* channel ([`crate::localise::localise_recording`]), which a healthy recording
+/// does with at most the probability that it does on one channel: no Bonferroni over the
+/// channels is needed. [`ALARM_SIGMA`] when a channel has no file calibration (a version-1
+/// model).
+pub fn recording_threshold(channels: &[&[FileIndicator]]) -> f64 {
+    let mut f = usize::MAX;
+    let mut k = 0;
+    for ind in channels {
+        match alarm_recordings(ind) {
+            Some((fi, ki)) => {
+                f = f.min(fi);
+                k = k.max(ki);
+            }
+            None => return ALARM_SIGMA,
+        }
+    }
+    if k == 0 {
+        return ALARM_SIGMA;
+    }
+    alarm_threshold(f, k)
+}
+
+/// One verdict for a recording from its diagnoses on several channels (name and diagnosis,
+/// each from the model set of that channel): [`localise_recording`] at
+/// [`recording_threshold`]. The channels must have been analysed on the same shafts and
+/// gears; a recording without channels is an error.
+pub fn diagnose_recording(
+    file: &str,
+    channels: &[(String, &FileDiagnosis)],
+) -> Result<RecordingLocalisation> {
+    let first = channels
+        .first()
+        .ok_or_else(|| Error::NoModel(format!("{file}: no channel to localise")))?;
+    if let Some((c, _)) = channels.iter().find(|(_, d)| d.shafts != first.1.shafts) {
+        return Err(Error::NoModel(format!(
+            "{file}: channel {c} was analysed on other shafts or gears than channel {}",
+            first.0
+        )));
+    }
+    let threshold = recording_threshold(
+        &channels
+            .iter()
+            .map(|(_, d)| d.indicators.as_slice())
+            .collect::<Vec<_>>(),
+    );
+    let ind: Vec<(String, Vec<Indicator>)> = channels
+        .iter()
+        .map(|(c, d)| {
+            (
+                c.clone(),
+                d.indicators.iter().map(|i| i.indicator.clone()).collect(),
+            )
+        })
+        .collect();
+    Ok(localise_recording(file, &ind, &first.1.shafts, threshold))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fi(hi: &str, f: usize, calibration: &str) -> FileIndicator {
+        FileIndicator {
+            indicator: Indicator {
+                shaft: "idler".into(),
+                teeth: Some(24),
+                hi: hi.into(),
+                sigma: 1.0,
+            },
+            block_sigmas: vec![1.0],
+            calibration: calibration.into(),
+            n_training_files: f,
+            block_calibration: "leave_one_out".into(),
+            reference_speed_hz: Some(10.0),
+        }
+    }
+
+    /// The recording's threshold: one channel's bound (the most alarm indicators of one
+    /// channel, the fewest training recordings of any), not a Bonferroni over the channels.
+    #[test]
+    fn the_recording_threshold_is_one_channels_bound_at_the_fewest_recordings() {
+        let mut a: Vec<FileIndicator> = (0..13)
+            .map(|_| fi("sensitive", 4, "leave_one_part_out"))
+            .collect();
+        a.push(fi("images", 1, "leave_one_part_out"));
+        let b: Vec<FileIndicator> = (0..12)
+            .map(|_| fi("own", 3, "leave_one_file_out"))
+            .collect();
+        let t = recording_threshold(&[&a, &b]);
+        assert_eq!(t, alarm_threshold(3, 13));
+        assert!(t < alarm_threshold(3, 25));
+        // One channel alone: its own file threshold.
+        assert_eq!(recording_threshold(&[&a]), file_threshold(&a));
+        // A version-1 channel (block calibration): the fixed threshold.
+        let v1 = vec![fi("sensitive", 0, "block")];
+        assert_eq!(recording_threshold(&[&a, &v1]), ALARM_SIGMA);
+    }
 }
