@@ -2276,15 +2276,20 @@ impl TabulatedMesh {
             ..MeshMoments::default()
         };
         let mut e = [0.0; 2];
+        let faults = !self.fault.teeth.is_empty();
+        if t.ep.is_empty() && !faults {
+            return self.finish_aligned(a, 0.0);
+        }
+        // The teeth in mesh at cycle c: pair c holds pinion tooth c mod z_p, gear tooth c mod z_g.
+        let c = fl as i64;
+        let cp = rem_teeth(c, self.teeth.0 as usize, self.inv_teeth.0);
+        let cg = rem_teeth(c, self.teeth.1 as usize, self.inv_teeth.1);
         if !t.ep.is_empty() {
-            let c = fl as i64;
             let n = t.grid.len();
-            let cp = rem_teeth(c, self.teeth.0 as usize, self.inv_teeth.0);
-            let cg = rem_teeth(c, self.teeth.1 as usize, self.inv_teeth.1);
             e[0] = horner(&t.ep[cp * n + i], x);
             e[1] = horner(&t.eg[cg * n + i], x);
         }
-        if !self.fault.teeth.is_empty() && !self.fault_corrections(base, &mut a, &mut e) {
+        if faults && !self.fault_corrections(base, (c, cp, cg), &mut a, &mut e) {
             let (a, e) = self.aligned_sums(s, true);
             return self.finish_aligned(a, e[0] + e[1]);
         }
@@ -2294,9 +2299,27 @@ impl TabulatedMesh {
     /// The damaged teeth's share of [`Self::moments_tabled`]: their removed slices subtracted.
     /// False (and nothing changed) when a wholly removed tooth is in mesh: the caller then sums
     /// the pairs directly.
-    fn fault_corrections(&self, base: f64, a: &mut MeshMoments, e: &mut [f64; 2]) -> bool {
+    fn fault_corrections(
+        &self,
+        base: f64,
+        (c, cp, cg): (i64, usize, usize),
+        a: &mut MeshMoments,
+        e: &mut [f64; 2],
+    ) -> bool {
         let (zp, zg) = (self.teeth.0 as usize, self.teeth.1 as usize);
-        let (n_lo, n_hi, tp0, tg0) = self.pair_range(base);
+        let half = 0.5 * self.lag_step;
+        let n_hi = ffloor(base + half) as i64;
+        let n_lo = ffloor(base - self.eps_alpha - self.eps_beta - half) as i64;
+        // The teeth of pair n_lo from those of pair c (n_lo ≤ c, a few cycles back).
+        let back = (c - n_lo) as usize;
+        let (tp0, tg0) = if back <= zp.min(zg) {
+            (wrap(cp + zp - back, zp), wrap(cg + zg - back, zg))
+        } else {
+            (
+                rem_teeth(n_lo, zp, self.inv_teeth.0),
+                rem_teeth(n_lo, zg, self.inv_teeth.1),
+            )
+        };
         // Pair n_lo + k holds pinion tooth (tp0 + k) mod z_p and gear tooth (tg0 + k) mod z_g,
         // so each damaged tooth is in at most one of the pairs at s (fewer pairs than teeth):
         // found directly, without walking the pairs.

@@ -25,6 +25,8 @@ pub struct PhaseGrid {
     /// Per bucket b of width 1 / nb, the interval holding b / nb.
     bucket: Vec<u32>,
     nb: f64,
+    /// Most breakpoints inside one bucket: the lookup's fixed number of branch-free steps.
+    steps: usize,
 }
 
 /// Breakpoints closer than this (in cycles) are merged: the function is continuous, so the
@@ -58,7 +60,7 @@ impl PhaseGrid {
             return None;
         }
         let two_inv_w = bp.windows(2).map(|w| 2.0 / (w[1] - w[0])).collect();
-        let nbu = 4 * n;
+        let nbu = 8 * n;
         let mut bucket = Vec::with_capacity(nbu);
         let mut i = 0usize;
         for b in 0..nbu {
@@ -68,11 +70,21 @@ impl PhaseGrid {
             }
             bucket.push(i as u32);
         }
+        // The steps a lookup may need past its bucket's first interval: the breakpoints in the
+        // bucket's span (and one for the rounding of φ · nb at a bucket's edge).
+        let mut steps = 1;
+        for b in 0..nbu {
+            let hi = (b + 1) as f64 / nbu as f64;
+            let first = bucket[b] as usize;
+            let inside = bp[first + 1..n].iter().take_while(|&&p| p <= hi).count();
+            steps = steps.max(inside + 1);
+        }
         Some(Self {
             bp,
             two_inv_w,
             bucket,
             nb: nbu as f64,
+            steps,
         })
     }
 
@@ -89,8 +101,12 @@ impl PhaseGrid {
         let n = self.len();
         let b = ((phi * self.nb) as usize).min(self.bucket.len() - 1);
         let mut i = self.bucket[b] as usize;
-        while i + 1 < n && self.bp[i + 1] <= phi {
-            i += 1;
+        // A fixed number of branch-free steps (the bucket's breakpoints are few and the
+        // positions of successive calls jump several intervals: a data-dependent loop
+        // mispredicts).
+        for _ in 0..self.steps {
+            let up = usize::from(i + 1 < n && self.bp[i + 1] <= phi);
+            i += up;
         }
         (i, (phi - self.bp[i]) * self.two_inv_w[i] - 1.0)
     }
