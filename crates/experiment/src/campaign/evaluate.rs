@@ -274,6 +274,38 @@ fn features_of(
         .collect()
 }
 
+/// Records read and featurised per parallel chunk: the evaluation holds at most this many
+/// records at once, whatever the campaign's size.
+const CHUNK: usize = 32;
+
+/// Reads the records of `cases` and computes their block features, in parallel chunks of
+/// [`CHUNK`], and hands each to `f` in the order of `cases` (so every sum is taken in the same
+/// order as one record at a time, and the memory stays one chunk). The first error in that
+/// order is returned.
+fn for_each_record(
+    ctx: &Ctx<'_>,
+    cases: &[&Case],
+    (gear, fs, nominal_gear_hz): (&GearRef, f64, f64),
+    mut f: impl FnMut(usize, CaseResult, Vec<Block>) -> Result<()>,
+) -> Result<()> {
+    use rayon::prelude::*;
+    for (ci, chunk) in cases.chunks(CHUNK).enumerate() {
+        let done: Vec<Result<(CaseResult, Vec<Block>)>> = chunk
+            .par_iter()
+            .map(|case| {
+                let rec = ctx.read(case)?;
+                let blocks = features_of(&rec, gear, fs, nominal_gear_hz)?;
+                Ok((rec, blocks))
+            })
+            .collect();
+        for (k, r) in done.into_iter().enumerate() {
+            let (rec, blocks) = r?;
+            f(ci * CHUNK + k, rec, blocks)?;
+        }
+    }
+    Ok(())
+}
+
 /// Raw HI of `f` under the standardisation of `fit` (before its calibration).
 fn raw(hi: &dyn HealthIndicator, fit: &StreamingFit, f: &Features) -> Result<f64> {
     Ok(hi.raw(fit.standardised()?, f)?)
@@ -615,15 +647,16 @@ fn evaluate_group(
     // Mean and spread passes over the training records (the calibration pass is the healthy
     // state's pass below, which also writes their features).
     let mut fits: Vec<StreamingFit> = his.iter().map(|_| StreamingFit::new()).collect();
+    let feat = (&gear, fs, nominal_gear_hz);
     for _pass in 0..2 {
-        for case in &train_cases {
-            let rec = ctx.read(case)?;
-            for (_, _, f) in features_of(&rec, &gear, fs, nominal_gear_hz)? {
+        for_each_record(ctx, &train_cases, feat, |_, _, blocks| {
+            for (_, _, f) in &blocks {
                 for ((name, hi), fit) in his.iter().zip(&mut fits) {
-                    fit.add(hi.as_ref(), &f).ctx(|| fit_ctx(name))?;
+                    fit.add(hi.as_ref(), f).ctx(|| fit_ctx(name))?;
                 }
             }
-        }
+            Ok(())
+        })?;
         for ((name, _), fit) in his.iter().zip(&mut fits) {
             fit.next_pass().ctx(|| fit_ctx(name))?;
         }
@@ -678,8 +711,8 @@ fn evaluate_group(
         } else {
             ctx.cases(variant, speed_i, state_i)
         };
-        for (case_i, case) in state_cases.iter().enumerate() {
-            let rec = ctx.read(case)?;
+        let state_refs: Vec<&Case> = state_cases.iter().collect();
+        for_each_record(ctx, &state_refs, feat, |case_i, rec, blocks| {
             if data.first_sa.is_none() {
                 data.first_sa = rec.sa.first().cloned();
                 if !rec.gms_sa_n_per_m.is_empty() {
@@ -695,7 +728,6 @@ fn evaluate_group(
                     spectra += 1;
                 }
             }
-            let blocks = features_of(&rec, &gear, fs, nominal_gear_hz)?;
             manifest.row(&rec, &label, &blocks)?;
             for (record, b, f) in &blocks {
                 if !*header_written {
@@ -749,7 +781,8 @@ fn evaluate_group(
                     }
                 }
             }
-        }
+            Ok(())
+        })?;
         if is_healthy {
             for (k, ((name, _), fit)) in his.iter().zip(&mut fits).enumerate() {
                 fit.next_pass().ctx(|| fit_ctx(name))?;
