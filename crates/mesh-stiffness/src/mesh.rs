@@ -2172,7 +2172,7 @@ impl TabulatedMesh {
     /// [`Self::aligned_sums`] and checked at a seventh point; a miss beyond 1e-9 of the
     /// component's scale discards the table.
     fn build_moment_table(&self) -> Option<MomentTable> {
-        if self.m_step == 0 || self.lag_step <= 0.0 || !(self.inv_du > 0.0) {
+        if self.m_step == 0 || self.lag_step <= 0.0 || self.inv_du.is_nan() || self.inv_du <= 0.0 {
             return None;
         }
         let h = 0.5 / self.inv_du;

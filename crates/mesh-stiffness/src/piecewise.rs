@@ -73,9 +73,9 @@ impl PhaseGrid {
         // The steps a lookup may need past its bucket's first interval: the breakpoints in the
         // bucket's span (and one for the rounding of φ · nb at a bucket's edge).
         let mut steps = 1;
-        for b in 0..nbu {
+        for (b, &first) in bucket.iter().enumerate() {
             let hi = (b + 1) as f64 / nbu as f64;
-            let first = bucket[b] as usize;
+            let first = first as usize;
             let inside = bp[first + 1..n].iter().take_while(|&&p| p <= hi).count();
             steps = steps.max(inside + 1);
         }
@@ -91,6 +91,11 @@ impl PhaseGrid {
     /// Number of intervals.
     pub fn len(&self) -> usize {
         self.bp.len() - 1
+    }
+
+    /// Whether the grid has no interval (never: [`Self::new`] refuses one).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 
     /// The interval holding φ and the local coordinate x = 2 (φ − bp[i]) / width − 1 ∈ [−1, 1)
@@ -138,8 +143,8 @@ impl Default for Fitter {
         let t = sample_points();
         let mut a: [[f64; 2 * NC]; NC] = [[0.0; 2 * NC]; NC];
         for (r, row) in a.iter_mut().enumerate() {
-            for c in 0..NC {
-                row[c] = t[r].powi(c as i32);
+            for (c, v) in row.iter_mut().take(NC).enumerate() {
+                *v = t[r].powi(c as i32);
             }
             row[NC + r] = 1.0;
         }
