@@ -229,6 +229,18 @@ fn evaluate_writes_table_and_plot() {
     assert!(v["error"].as_str().unwrap().contains("group"), "{v}");
 }
 
+/// The test manifest of the High-load clips: chipped 30 and 50 Hz, healthy 30 Hz.
+fn high_load_test_manifest(dir: &Path, clips: &Path) -> PathBuf {
+    write(
+        dir,
+        "test.csv",
+        &format!(
+            "path,condition\n{0}/helical2_30hz_High_1_clip.zip,High\n{0}/helical2_50hz_High_1_clip.zip,High\n{0}/helical1_30hz_High_1_clip.zip,High\n",
+            clips.display()
+        ),
+    )
+}
+
 fn write(dir: &Path, name: &str, body: &str) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, body).unwrap();
@@ -274,14 +286,7 @@ fn manifest_fit_and_score_keep_conditions_apart_and_bound_alarms_by_the_training
         assert_eq!(m["file_calibration_method"], "leave_one_part_out");
         assert_eq!(m["n_training_files"], 2);
     }
-    let test = write(
-        &dir,
-        "test.csv",
-        &format!(
-            "path,condition\n{0}/helical2_30hz_High_1_clip.zip,High\n{0}/helical2_50hz_High_1_clip.zip,High\n{0}/helical1_30hz_High_1_clip.zip,High\n",
-            clips.display()
-        ),
-    );
+    let test = high_load_test_manifest(&dir, &clips);
     let (ok, v) = gearlab(&[
         "score",
         "--model",
@@ -480,14 +485,7 @@ fn score_with_a_model_per_channel_gives_one_verdict_per_recording() {
         assert!(ok, "{v}");
         models.push(model);
     }
-    let test = write(
-        &dir,
-        "test.csv",
-        &format!(
-            "path,condition\n{0}/helical2_30hz_High_1_clip.zip,High\n{0}/helical2_50hz_High_1_clip.zip,High\n{0}/helical1_30hz_High_1_clip.zip,High\n",
-            clips.display()
-        ),
-    );
+    let test = high_load_test_manifest(&dir, &clips);
     let (ok, v) = gearlab(&[
         "score",
         "--model",

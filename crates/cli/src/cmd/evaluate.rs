@@ -558,17 +558,12 @@ fn recording_report(
         let l = &rec.verdict;
         let ok = outcome.expect.as_ref().map(|e| e.matches(l));
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{}\n",
             outcome.file,
             outcome.state,
             outcome.condition,
             outcome.file_sigma,
-            l.alarm,
-            l.threshold,
-            l.kind.name(),
-            l.shaft.clone().unwrap_or_default(),
-            l.teeth.map(|z| z.to_string()).unwrap_or_default(),
-            l.sigma,
+            verdict_cells(l),
             rec.channel.clone().unwrap_or_default(),
             l.evidence_ratio,
             outcome
@@ -787,18 +782,13 @@ fn run_channel(
         let l = &o.localisation;
         let ok = o.expect.as_ref().map(|e| e.matches(l));
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{}\n",
             o.file,
             o.state,
             o.condition,
             o.reference_speed_hz,
             o.file_sigma,
-            l.alarm,
-            l.threshold,
-            l.kind.name(),
-            l.shaft.clone().unwrap_or_default(),
-            l.teeth.map(|z| z.to_string()).unwrap_or_default(),
-            l.sigma,
+            verdict_cells(l),
             l.gear_sigma.map(|g| g.to_string()).unwrap_or_default(),
             l.other_sigma,
             o.gear_margin(),
@@ -907,4 +897,18 @@ fn run_channel(
         csv_path,
         json_path,
     })
+}
+
+/// The verdict's six cells shared by `files.csv` and `recordings.csv`: alarm, threshold, kind,
+/// shaft, teeth, sigma.
+fn verdict_cells(l: &health_indicator::Localisation) -> String {
+    format!(
+        "{},{},{},{},{},{}",
+        l.alarm,
+        l.threshold,
+        l.kind.name(),
+        l.shaft.clone().unwrap_or_default(),
+        l.teeth.map(|z| z.to_string()).unwrap_or_default(),
+        l.sigma
+    )
 }
