@@ -143,6 +143,11 @@ struct FaultLayer {
     corner_start: Vec<u32>,
     /// The same for the end-side (pinion tip) corner.
     corner_end: Vec<u32>,
+    /// Per slice, the hull [lo, hi] of the roll positions u at which one of its corners can
+    /// list a candidate (empty: lo > hi), and the hull over all slices: a prefilter of the
+    /// off-path list (empty without off-path contact).
+    cand_window: Vec<[f64; 2]>,
+    cand_hull: [f64; 2],
 }
 
 impl FaultLayer {
@@ -183,6 +188,8 @@ impl FaultLayer {
             damaged,
             corner_start: Vec::new(),
             corner_end: Vec::new(),
+            cand_window: Vec::new(),
+            cand_hull: [f64::INFINITY, f64::NEG_INFINITY],
         }
     }
 }
@@ -796,7 +803,56 @@ impl TabulatedMesh {
             stiffness_period,
             period,
             moment_table: std::sync::OnceLock::new(),
-        })
+        }
+        .with_candidate_windows())
+    }
+
+    /// Fills every fault layer's [`FaultLayer::cand_window`]: a corner c lists a candidate at
+    /// u only where [`Self::beyond_corner`] holds and its table has the distance, i.e. for u in
+    /// (c.u − window, c.u + tol) at a start corner and (c.u − tol, c.u + window) at an end
+    /// corner (tol the half-step ramp at an intact end); widened by 1e-9 cycles against
+    /// rounding.
+    fn with_candidate_windows(mut self) -> Self {
+        let Some(op) = self.off.as_ref() else {
+            return self;
+        };
+        let half = 0.5 * self.lag_step;
+        let eps_alpha = self.eps_alpha;
+        let range = |ci: u32| -> Option<[f64; 2]> {
+            let c = op.corners.get(ci.checked_sub(1)? as usize)?;
+            Some(if c.start {
+                let tol = if c.u <= 0.0 { half } else { 0.0 };
+                [c.u - c.table.window, c.u + tol]
+            } else {
+                let tol = if c.u >= eps_alpha { half } else { 0.0 };
+                [c.u - tol, c.u + c.table.window]
+            })
+        };
+        let fill = |fl: &mut FaultLayer| {
+            let mut hull = [f64::INFINITY, f64::NEG_INFINITY];
+            fl.cand_window = (0..fl.corner_start.len().max(fl.corner_end.len()))
+                .map(|j| {
+                    let mut w = [f64::INFINITY, f64::NEG_INFINITY];
+                    for r in [
+                        fl.corner_start.get(j).and_then(|&c| range(c)),
+                        fl.corner_end.get(j).and_then(|&c| range(c)),
+                    ]
+                    .into_iter()
+                    .flatten()
+                    {
+                        w = [w[0].min(r[0] - 1e-9), w[1].max(r[1] + 1e-9)];
+                    }
+                    hull = [hull[0].min(w[0]), hull[1].max(w[1])];
+                    w
+                })
+                .collect();
+            fl.cand_hull = hull;
+        };
+        let mut fault = std::mem::take(&mut self.fault);
+        fault.teeth.iter_mut().for_each(fill);
+        fault.both.iter_mut().for_each(|(_, _, fl)| fill(fl));
+        self.fault = fault;
+        self
     }
 
     /// The tip corners of the intact teeth and, per slice of each damaged tooth, the corner of
@@ -986,6 +1042,8 @@ impl TabulatedMesh {
             all_removed: f.mask.is_all_removed(),
             corner_start: Vec::new(),
             corner_end: Vec::new(),
+            cand_window: Vec::new(),
+            cand_hull: [f64::INFINITY, f64::NEG_INFINITY],
         })
     }
 
@@ -1692,36 +1750,55 @@ impl TabulatedMesh {
             // The slices whose roll position may be off the path: near either end (as far out
             // as a gap below the reach allows), or all of them for a damaged tooth.
             let j_of = |u: f64| (u0 - u) * if step > 0.0 { self.inv_lag_step } else { 0.0 };
-            let ranges: [(usize, usize); 2] = if fault.is_some() || step <= 0.0 {
-                [(0, ns), (0, 0)]
-            } else {
-                let clamp = |x: f64| (x.max(0.0) as usize).min(ns);
-                let reach_of = |i: usize| match shared {
-                    Some(r) => r[i],
-                    None => op.intact[i].and_then(|ci| {
-                        let c = &op.corners[ci];
-                        c.table.reach_du(reach_m - extra(c))
-                    }),
+            let ranges: [(usize, usize); 2] =
+                if let Some(fl) = fault.filter(|fl| step > 0.0 && fl.cand_window.len() == ns) {
+                    // A damaged tooth: only the slices whose roll position can be in some slice's
+                    // candidate window.
+                    let [lo, hi] = fl.cand_hull;
+                    if lo > hi {
+                        [(0, 0), (0, 0)]
+                    } else {
+                        let clamp = |x: f64| (x.max(0.0) as usize).min(ns);
+                        [
+                            (clamp(fceil(j_of(hi))), clamp(ffloor(j_of(lo)) + 1.0)),
+                            (0, 0),
+                        ]
+                    }
+                } else if fault.is_some() || step <= 0.0 {
+                    [(0, ns), (0, 0)]
+                } else {
+                    let clamp = |x: f64| (x.max(0.0) as usize).min(ns);
+                    let reach_of = |i: usize| match shared {
+                        Some(r) => r[i],
+                        None => op.intact[i].and_then(|ci| {
+                            let c = &op.corners[ci];
+                            c.table.reach_du(reach_m - extra(c))
+                        }),
+                    };
+                    let start = match reach_of(0) {
+                        Some(d) => (
+                            clamp(fceil(j_of(half))),
+                            clamp(ffloor(j_of(op.reach.0.max(-d))) + 1.0),
+                        ),
+                        None => (0, 0),
+                    };
+                    let end = match reach_of(1) {
+                        Some(d) => (
+                            clamp(fceil(j_of(op.reach.1.min(self.eps_alpha + d)))),
+                            clamp(ffloor(j_of(self.eps_alpha - half)) + 1.0),
+                        ),
+                        None => (0, 0),
+                    };
+                    [start, end]
                 };
-                let start = match reach_of(0) {
-                    Some(d) => (
-                        clamp(fceil(j_of(half))),
-                        clamp(ffloor(j_of(op.reach.0.max(-d))) + 1.0),
-                    ),
-                    None => (0, 0),
-                };
-                let end = match reach_of(1) {
-                    Some(d) => (
-                        clamp(fceil(j_of(op.reach.1.min(self.eps_alpha + d)))),
-                        clamp(ffloor(j_of(self.eps_alpha - half)) + 1.0),
-                    ),
-                    None => (0, 0),
-                };
-                [start, end]
-            };
             for (ja, jb) in ranges {
                 for j in ja..jb {
                     let u = u0 - j as f64 * step;
+                    if let Some(w) = fault.and_then(|fl| fl.cand_window.get(j))
+                        && !(u >= w[0] && u <= w[1])
+                    {
+                        continue;
+                    }
                     let (cs, ce) = match fault {
                         None => (op.intact[0], op.intact[1]),
                         Some(fl) => {
@@ -2627,6 +2704,43 @@ impl TabulatedMesh {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The damaged teeth's candidate-window prefilter leaves the off-path list unchanged:
+    /// against the same mesh with the windows removed (every slice of a damaged pair visited),
+    /// element for element, for chipped, broken and missing teeth with and without errors.
+    #[test]
+    #[allow(clippy::unwrap_used)]
+    fn candidate_windows_leave_the_off_path_list_unchanged() {
+        let cat = gear_geom::FaultCatalogue::embedded().unwrap();
+        let pair = gear_geom::GearPairParams::paper_rig().check().unwrap();
+        for (errors, state) in [(false, "CT4"), (false, "BT6"), (false, "MT"), (true, "BT3")] {
+            let params = StiffnessParams {
+                off_path_contact: true,
+                profile_errors: errors,
+                pitch_errors: errors,
+                ..StiffnessParams::default()
+            };
+            {
+                let mesh = TabulatedMesh::new(&pair, &params, cat.get(state).unwrap()).unwrap();
+                let mut bare = mesh.clone();
+                for fl in bare.fault.teeth.iter_mut() {
+                    fl.cand_window.clear();
+                }
+                let windows: usize = mesh.fault.teeth.iter().map(|f| f.cand_window.len()).sum();
+                assert!(windows > 0, "{state}: no windows");
+                let (mut a, mut b) = (Vec::new(), Vec::new());
+                // Two gear revolutions (70 mesh cycles) at an irrational step.
+                for i in 0..1_500 {
+                    let s = -36.0 + i as f64 * 0.046_7;
+                    for reach in [f64::INFINITY, 2e-5] {
+                        mesh.off_path_contacts_below(s, 1e-6, reach, &mut a);
+                        bare.off_path_contacts_below(s, 1e-6, reach, &mut b);
+                        assert_eq!(a, b, "{state} errors {errors} s {s} reach {reach}");
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn rem_teeth_is_the_euclidean_remainder() {
