@@ -396,26 +396,23 @@ fn table(evs: &BTreeMap<(u32, &str), Value>, recs: &BTreeMap<u32, Value>) -> Str
             recs.get(&train).map_or("-".into(), auc_of)
         ));
     }
+    // An evaluation's alarm thresholds, "7.17, 7.17" (∞ where none).
+    let listed = |ev: &Value| -> String {
+        ev["alarm_thresholds"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|t| t.as_f64().map_or("∞".into(), |t| format!("{t:.2}")))
+            .collect::<Vec<String>>()
+            .join(", ")
+    };
     let thresholds: Vec<String> = evs
         .iter()
-        .map(|((train, ch), ev)| {
-            let t: Vec<String> = ev["alarm_thresholds"]
-                .as_array()
-                .into_iter()
-                .flatten()
-                .map(|t| t.as_f64().map_or("∞".into(), |t| format!("{t:.2}")))
-                .collect();
-            format!("train run {train}, {ch}: {}", t.join(", "))
-        })
-        .chain(recs.iter().map(|(train, ev)| {
-            let t: Vec<String> = ev["alarm_thresholds"]
-                .as_array()
-                .into_iter()
-                .flatten()
-                .map(|t| t.as_f64().map_or("∞".into(), |t| format!("{t:.2}")))
-                .collect();
-            format!("train run {train}, per recording: {}", t.join(", "))
-        }))
+        .map(|((train, ch), ev)| format!("train run {train}, {ch}: {}", listed(ev)))
+        .chain(
+            recs.iter()
+                .map(|(train, ev)| format!("train run {train}, per recording: {}", listed(ev))),
+        )
         .collect();
     md.push_str(&format!(
         "\nAlarm thresholds (file σ; Student-t bound, false-alarm rate {} per file): {}.\n",

@@ -148,11 +148,14 @@ fn moments_equal_the_sums_of_the_contacts() {
     }
 }
 
+/// The table's grid is the mesh's slice crossings, not the errors': the same intervals with
+/// and without profile and pitch errors, and at least one per tabulation interval of a cycle
+/// (256 path points over ε_α ≈ 1.6 cycles: > 150 per cycle).
 #[test]
-#[ignore = "prints the table's size and build time (cargo test --release -- --ignored --nocapture)"]
-fn moment_table_size_and_build_time() {
+fn moment_table_grid_is_the_slice_crossings() {
     let cat = FaultCatalogue::embedded().unwrap();
     let pair = GearPairParams::paper_rig().check().unwrap();
+    let mut counts = Vec::new();
     for errors in [false, true] {
         let params = StiffnessParams {
             profile_errors: errors,
@@ -160,13 +163,10 @@ fn moment_table_size_and_build_time() {
             ..StiffnessParams::default()
         };
         let mesh = TabulatedMesh::new(&pair, &params, cat.get("BT3").unwrap()).unwrap();
-        let t = std::time::Instant::now();
-        let n = mesh.moment_table_intervals();
-        println!(
-            "errors {errors}: {n:?} intervals, built in {:?}",
-            t.elapsed()
-        );
+        counts.push(mesh.moment_table_intervals().unwrap());
     }
+    assert_eq!(counts[0], counts[1]);
+    assert!(counts[0] > 150, "{counts:?}");
 }
 
 /// Several damaged teeth on both wheels (a pinion tooth meets every gear tooth, z_p = 18 and

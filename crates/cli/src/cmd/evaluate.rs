@@ -635,11 +635,7 @@ fn recording_report(
     }
     text.push_str(&format!(
         "recording alarm threshold {} σ (one channel's bound; an indicator must exceed it on every channel)\nwrote {}, {}\n",
-        thresholds
-            .iter()
-            .map(|t| format!("{t:.2}"))
-            .collect::<Vec<_>>()
-            .join(", "),
+        fmt_thresholds(&thresholds),
         csv_path.display(),
         json_path.display()
     ));
@@ -870,11 +866,7 @@ fn run_channel(
     }
     text.push_str(&format!(
         "alarm threshold {} σ (Student-t bound over the training recordings, false-alarm rate {} per file)\n",
-        thresholds
-            .iter()
-            .map(|t| format!("{t:.2}"))
-            .collect::<Vec<_>>()
-            .join(", "),
+        fmt_thresholds(&thresholds),
         health_indicator::FALSE_ALARM_RATE
     ));
     for w in score_json["warnings"].as_array().into_iter().flatten() {
@@ -911,4 +903,12 @@ fn verdict_cells(l: &health_indicator::Localisation) -> String {
         l.teeth.map(|z| z.to_string()).unwrap_or_default(),
         l.sigma
     )
+}
+
+/// Alarm thresholds as "7.17, 7.17".
+fn fmt_thresholds(t: &[f64]) -> String {
+    t.iter()
+        .map(|t| format!("{t:.2}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
