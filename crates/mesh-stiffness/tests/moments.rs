@@ -150,7 +150,7 @@ fn moments_equal_the_sums_of_the_contacts() {
 
 /// The table's grid is the mesh's slice crossings, not the errors': the same intervals with
 /// and without profile and pitch errors, and at least one per tabulation interval of a cycle
-/// (256 path points over ε_α ≈ 1.6 cycles: > 150 per cycle).
+/// (256 path points over ε_α = 1.46 cycles: > 170 per cycle).
 #[test]
 fn moment_table_grid_is_the_slice_crossings() {
     let cat = FaultCatalogue::embedded().unwrap();
@@ -166,7 +166,7 @@ fn moment_table_grid_is_the_slice_crossings() {
         counts.push(mesh.moment_table_intervals().unwrap());
     }
     assert_eq!(counts[0], counts[1]);
-    assert!(counts[0] > 150, "{counts:?}");
+    assert!(counts[0] > 170, "{counts:?}");
 }
 
 /// Several damaged teeth on both wheels (a pinion tooth meets every gear tooth, z_p = 18 and
