@@ -470,6 +470,19 @@ fn rem_teeth(n: i64, z: usize, inv_z: f64) -> usize {
     r as usize
 }
 
+/// Most coefficients one moment table may hold (32 MiB): a finer tabulation (`path_points`)
+/// or a gear of very many teeth is evaluated pair by pair instead, at the speed of before.
+const MOMENT_TABLE_MAX_VALUES: usize = 1 << 22;
+
+/// Whether the moment table of `n` intervals per cycle fits [`MOMENT_TABLE_MAX_VALUES`]:
+/// per interval 3 × 6 stiffness coefficients and 2 bounds, and with errors 6 per pinion and
+/// per gear tooth.
+fn moment_table_fits(n: usize, zp: usize, zg: usize, errors: bool) -> bool {
+    let per = 3 * NC + 2 + if errors { (zp + zg) * NC } else { 0 };
+    n.checked_mul(per)
+        .is_some_and(|v| v <= MOMENT_TABLE_MAX_VALUES)
+}
+
 /// x mod z for x < 2 z (an integer division costs more than the rest of a lookup).
 #[inline(always)]
 fn wrap(x: usize, z: usize) -> usize {
@@ -2274,6 +2287,9 @@ impl TabulatedMesh {
         let n = grid.len();
         let errors = !self.err_p.is_empty();
         let (zp, zg) = (self.teeth.0 as usize, self.teeth.1 as usize);
+        if !moment_table_fits(n, zp, zg, errors) {
+            return None;
+        }
         let cycles = if errors { zp.max(zg) } else { 1 };
         let fitter = Fitter::default();
         let t = sample_points();
@@ -2704,6 +2720,21 @@ impl TabulatedMesh {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The table's memory cap: the paper's rig (2,202 intervals, 18 + 35 teeth, errors) fits
+    /// with room; 16 times finer tabulation does not; without errors only the stiffness part
+    /// counts.
+    #[test]
+    fn moment_table_memory_cap() {
+        assert!(moment_table_fits(2202, 18, 35, true));
+        assert!(!moment_table_fits(16 * 2202, 18, 35, true));
+        assert!(moment_table_fits(16 * 2202, 18, 35, false));
+        assert!(!moment_table_fits(usize::MAX / 4, 18, 35, false));
+        // Exactly at the cap: (18 + 2 + 53 · 6) = 338 values per interval.
+        let n = MOMENT_TABLE_MAX_VALUES / 338;
+        assert!(moment_table_fits(n, 18, 35, true));
+        assert!(!moment_table_fits(n + 1, 18, 35, true));
+    }
 
     /// The damaged teeth's candidate-window prefilter leaves the off-path list unchanged:
     /// against the same mesh with the windows removed (every slice of a damaged pair visited),

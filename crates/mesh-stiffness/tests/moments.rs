@@ -199,3 +199,21 @@ damaged = [
         check(&mesh, &format!("several teeth, errors {errors}"));
     }
 }
+
+/// A tabulation too fine for the table's memory cap (4,096 path points: about 35,000
+/// intervals per cycle with 53 teeth' separations) runs pair by pair, with the same moments.
+#[test]
+fn a_fine_tabulation_runs_without_the_table() {
+    let cat = FaultCatalogue::embedded().unwrap();
+    let pair = GearPairParams::paper_rig().check().unwrap();
+    let params = StiffnessParams {
+        path_points: 4096,
+        ..StiffnessParams::default()
+    };
+    let mesh = TabulatedMesh::new(&pair, &params, cat.get("BT3").unwrap()).unwrap();
+    assert_eq!(mesh.moment_table_intervals(), None);
+    for i in 0..200 {
+        let s = i as f64 * 0.173;
+        assert_eq!(mesh.moments(s).unwrap(), mesh.moments_summed(s));
+    }
+}
