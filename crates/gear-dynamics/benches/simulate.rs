@@ -20,64 +20,89 @@ use gear_dynamics::{
 use gear_geom::{FaultCatalogue, GearPairParams};
 use mesh_stiffness::{StiffnessParams, TabulatedMesh};
 
-fn bench(c: &mut Criterion) {
+/// The records both groups time: (name, mesh, settings), with the model they run on.
+struct Cases {
+    model: Model,
+    cases: Vec<(String, TabulatedMesh, SimulationParams)>,
+}
+
+fn cases() -> Cases {
     let pair = GearPairParams::paper_rig().check().expect("paper rig");
     let geom = PairGeometry::from_pair(&pair).expect("geometry");
     let cat = FaultCatalogue::embedded().expect("catalogue");
     let stiffness = StiffnessParams::default();
-    let healthy =
-        TabulatedMesh::new(&pair, &stiffness, cat.get("healthy").expect("healthy")).expect("mesh");
+    let mesh_of = |sp: &StiffnessParams, state: &str| {
+        TabulatedMesh::new(&pair, sp, cat.get(state).expect("state")).expect("mesh")
+    };
+    let healthy = mesh_of(&stiffness, "healthy");
     let model = Model::new(&DynamicsParams::default(), geom, &healthy).expect("model");
     let sim = SimulationParams {
         duration_s: 1.0,
         speed_rps: 45.0,
         ..SimulationParams::default()
     };
-    let mut g = c.benchmark_group("simulate");
-    g.sample_size(10);
-    g.warm_up_time(std::time::Duration::from_millis(500));
-    g.measurement_time(std::time::Duration::from_secs(20));
-    for state in ["healthy", "BT3"] {
-        let mesh =
-            TabulatedMesh::new(&pair, &stiffness, cat.get(state).expect("state")).expect("mesh");
-        g.bench_function(format!("paper_helical_1s_45rps_{state}"), |b| {
-            b.iter(|| simulate(&model, &mesh, &sim, &RunInfo::default()).expect("simulate"))
-        });
-    }
-    // The ml-dataset campaign's settings (configs/ml-dataset.toml): 0.3 % speed fluctuation
-    // (the motor profile evaluated at every step) and 20 dB SNR.
-    let ml = SimulationParams {
-        speed_fluctuation_percent: 0.3,
-        snr_db: Some(20.0),
-        ..sim.clone()
-    };
-    let bt3 = TabulatedMesh::new(&pair, &stiffness, cat.get("BT3").expect("BT3")).expect("mesh");
-    g.bench_function("paper_helical_1s_45rps_BT3_ml_dataset", |b| {
-        b.iter(|| simulate(&model, &bt3, &ml, &RunInfo::default()).expect("simulate"))
-    });
-    // Everything on.
+    let mut cases = vec![
+        (
+            "paper_helical_1s_45rps_healthy".to_string(),
+            healthy,
+            sim.clone(),
+        ),
+        (
+            "paper_helical_1s_45rps_BT3".into(),
+            mesh_of(&stiffness, "BT3"),
+            sim.clone(),
+        ),
+        // The ml-dataset campaign's settings (configs/ml-dataset.toml): 0.3 % speed
+        // fluctuation (the motor profile evaluated at every step) and 20 dB SNR.
+        (
+            "paper_helical_1s_45rps_BT3_ml_dataset".into(),
+            mesh_of(&stiffness, "BT3"),
+            SimulationParams {
+                speed_fluctuation_percent: 0.3,
+                snr_db: Some(20.0),
+                ..sim.clone()
+            },
+        ),
+    ];
     let (mesh, all) = everything_on(&stiffness, &cat, &sim);
-    g.bench_function("paper_helical_1s_45rps_BT3_all", |b| {
-        b.iter(|| simulate(&model, &mesh, &all, &RunInfo::default()).expect("simulate"))
-    });
-    // Contact off the path of contact (tip corners) on and off, MT at 30 rps (where the next
+    cases.push(("paper_helical_1s_45rps_BT3_all".into(), mesh, all));
+    // Contact off the path of contact (tip corners) off and on, MT at 30 rps (where the next
     // tooth after the gap engages early).
-    for off_path in [false, true] {
+    for (off_path, tag) in [(false, "path_only"), (true, "off_path")] {
         let sp = StiffnessParams {
             off_path_contact: off_path,
             ..stiffness.clone()
         };
-        let mesh = TabulatedMesh::new(&pair, &sp, cat.get("MT").expect("MT")).expect("mesh");
-        let at30 = SimulationParams {
-            speed_rps: 30.0,
-            ..sim.clone()
-        };
-        let tag = if off_path { "off_path" } else { "path_only" };
-        g.bench_function(format!("paper_helical_1s_30rps_MT_{tag}"), |b| {
-            b.iter(|| simulate(&model, &mesh, &at30, &RunInfo::default()).expect("simulate"))
+        cases.push((
+            format!("paper_helical_1s_30rps_MT_{tag}"),
+            mesh_of(&sp, "MT"),
+            SimulationParams {
+                speed_rps: 30.0,
+                ..sim.clone()
+            },
+        ));
+    }
+    Cases { model, cases }
+}
+
+/// Times every case in group `name` of `c` (10 samples of at least 20 s).
+fn run<M: Measurement>(c: &mut Criterion<M>, name: &str) {
+    let Cases { model, cases } = cases();
+    let mut g = c.benchmark_group(name);
+    g.sample_size(10);
+    g.warm_up_time(std::time::Duration::from_millis(500));
+    g.measurement_time(std::time::Duration::from_secs(20));
+    for (case, mesh, sim) in &cases {
+        g.bench_function(case.as_str(), |b| {
+            b.iter(|| simulate(&model, mesh, sim, &RunInfo::default()).expect("simulate"))
         });
     }
     g.finish();
+}
+
+/// `simulate`: every case in wall time.
+fn bench(c: &mut Criterion) {
+    run(c, "simulate");
 }
 
 /// The BT3 mesh and simulation settings with every model addition on: off-path (tip-corner)
@@ -198,60 +223,10 @@ impl Measurement for ThreadCpu {
     }
 }
 
-/// `simulate_cpu`: the healthy, ml-dataset, MT (path only / off-path) and everything-on records of
-/// [`bench`] in thread CPU time.
+/// `simulate_cpu`: the same cases in thread CPU time (on a machine shared with other jobs the
+/// wall time measures the load as much as the code).
 fn bench_cpu(c: &mut Criterion<ThreadCpu>) {
-    let pair = GearPairParams::paper_rig().check().expect("paper rig");
-    let geom = PairGeometry::from_pair(&pair).expect("geometry");
-    let cat = FaultCatalogue::embedded().expect("catalogue");
-    let stiffness = StiffnessParams::default();
-    let healthy =
-        TabulatedMesh::new(&pair, &stiffness, cat.get("healthy").expect("healthy")).expect("mesh");
-    let model = Model::new(&DynamicsParams::default(), geom, &healthy).expect("model");
-    let sim = SimulationParams {
-        duration_s: 1.0,
-        speed_rps: 45.0,
-        ..SimulationParams::default()
-    };
-    let ml = SimulationParams {
-        speed_fluctuation_percent: 0.3,
-        snr_db: Some(20.0),
-        ..sim.clone()
-    };
-    let bt3 = TabulatedMesh::new(&pair, &stiffness, cat.get("BT3").expect("BT3")).expect("mesh");
-    let mut g = c.benchmark_group("simulate_cpu");
-    g.sample_size(10);
-    g.warm_up_time(std::time::Duration::from_millis(500));
-    g.measurement_time(std::time::Duration::from_secs(20));
-    g.bench_function("paper_helical_1s_45rps_healthy", |b| {
-        b.iter(|| simulate(&model, &healthy, &sim, &RunInfo::default()).expect("simulate"))
-    });
-    g.bench_function("paper_helical_1s_45rps_BT3_ml_dataset", |b| {
-        b.iter(|| simulate(&model, &bt3, &ml, &RunInfo::default()).expect("simulate"))
-    });
-    // The off-path contact's cost in CPU time (the wall-time pair of `bench` on a shared
-    // machine measures the load): MT at 30 rps without and with it.
-    for off_path in [false, true] {
-        let sp = StiffnessParams {
-            off_path_contact: off_path,
-            ..stiffness.clone()
-        };
-        let mesh = TabulatedMesh::new(&pair, &sp, cat.get("MT").expect("MT")).expect("mesh");
-        let at30 = SimulationParams {
-            speed_rps: 30.0,
-            ..sim.clone()
-        };
-        let tag = if off_path { "off_path" } else { "path_only" };
-        g.bench_function(format!("paper_helical_1s_30rps_MT_{tag}"), |b| {
-            b.iter(|| simulate(&model, &mesh, &at30, &RunInfo::default()).expect("simulate"))
-        });
-    }
-    // Everything on (as `bench`'s `..._BT3_all`).
-    let (mesh, all) = everything_on(&stiffness, &cat, &sim);
-    g.bench_function("paper_helical_1s_45rps_BT3_all", |b| {
-        b.iter(|| simulate(&model, &mesh, &all, &RunInfo::default()).expect("simulate"))
-    });
-    g.finish();
+    run(c, "simulate_cpu");
 }
 
 criterion_group!(benches, bench);

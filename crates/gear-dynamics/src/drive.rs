@@ -26,7 +26,7 @@ pub struct MotorProfile {
 /// Between knots one polynomial per sum replaces a rotation per component. The knots are
 /// [`FINE_PHASE`] apart in every component's phase (M = 5: the first term left out,
 /// (ω δ)⁶ / 6!, is below 1e-19 of a component's amplitude) while the table holds at most
-/// [`FINE_ENTRIES`] (knot, component) entries, else [`COARSE_PHASE`] (M = 9, left out
+/// [`FINE_VALUES`] coefficients, else [`COARSE_PHASE`] (M = 9, left out
 /// (ω δ)¹⁰ / 10! < 3e-24).
 #[derive(Debug, Clone, PartialEq)]
 struct PhaseTable {
@@ -46,14 +46,19 @@ struct PhaseTable {
 const FINE_PHASE: f64 = 2e-3;
 /// Largest phase step of a coarse table, rad.
 const COARSE_PHASE: f64 = 2e-2;
-/// Most (knot, component) entries of a fine table (16 MiB); a larger one is coarse.
-const FINE_ENTRIES: usize = 1 << 20;
+/// Taylor coefficients per sum in a fine (M = 5) and a coarse (M = 9) table.
+const FINE_TERMS: usize = 6;
+const COARSE_TERMS: usize = 10;
+/// Most coefficients of a fine table (16 MiB); a larger one is coarse.
+const FINE_VALUES: usize = 1 << 21;
+/// Most coefficients of a coarse table (128 MiB); beyond it the profile is evaluated directly.
+const COARSE_VALUES: usize = 1 << 24;
 
 impl PhaseTable {
     /// Taylor coefficients per sum: M + 1.
     #[inline(always)]
     fn terms(&self) -> usize {
-        if self.fine { 6 } else { 10 }
+        if self.fine { FINE_TERMS } else { COARSE_TERMS }
     }
 
     /// The coefficient rows of the knot below `t` and the offset δ = t − t_j (None outside
@@ -99,21 +104,20 @@ impl MotorProfile {
         if self.components.is_empty() || !(t_end.is_finite() && t_end > 0.0) || f_max <= 0.0 {
             return self;
         }
-        let k = self.components.len();
         let knots = |phase: f64| {
             // |ω δ| ≤ 2π f_max h ≤ phase.
             let h = phase / (TAU * f_max);
             (h, (t_end / h).ceil() as usize + 2)
         };
         let (mut h, mut n_knots) = knots(FINE_PHASE);
-        let fine = n_knots.saturating_mul(k) <= FINE_ENTRIES;
+        let fine = n_knots.saturating_mul(3 * FINE_TERMS) <= FINE_VALUES;
         if !fine {
             (h, n_knots) = knots(COARSE_PHASE);
         }
-        if n_knots > 10_000_000 {
+        if n_knots.saturating_mul(3 * COARSE_TERMS) > COARSE_VALUES {
             return self;
         }
-        let terms = if fine { 6 } else { 10 };
+        let terms = if fine { FINE_TERMS } else { COARSE_TERMS };
         let mut taylor = Vec::with_capacity(n_knots * 3 * terms);
         let mut fact = vec![1.0_f64; terms];
         for m in 1..terms {
@@ -315,7 +319,7 @@ mod tests {
                 (tab.angle(t), tab.acceleration(t))
             );
         }
-        // A fast fluctuation makes a coarse table (more than FINE_ENTRIES fine knots): still
+        // A fast fluctuation makes a coarse table (a fine one would exceed FINE_VALUES): still
         // the direct evaluation to rounding.
         let fast = MotorProfile::fluctuating(45.0, 0.3, 400.0, 3);
         let fast_tab = fast.clone().tabulated(1.0);

@@ -284,6 +284,20 @@ struct Corner {
     table: CornerTable,
 }
 
+impl Corner {
+    /// How far inside the path a contact point still counts as at the corner: the half-step
+    /// ramp `half` of an intact end (a corner at 0 or ε_α), none at a damaged tooth's edge.
+    #[inline(always)]
+    fn end_tol(&self, half: f64, eps_alpha: f64) -> f64 {
+        let at_end = if self.start {
+            self.u <= 0.0
+        } else {
+            self.u >= eps_alpha
+        };
+        if at_end { half } else { 0.0 }
+    }
+}
+
 /// The off-path (tip-corner) contact candidates of a mesh.
 #[derive(Debug, Clone)]
 struct OffPath {
@@ -833,11 +847,10 @@ impl TabulatedMesh {
         let eps_alpha = self.eps_alpha;
         let range = |ci: u32| -> Option<[f64; 2]> {
             let c = op.corners.get(ci.checked_sub(1)? as usize)?;
+            let tol = c.end_tol(half, eps_alpha);
             Some(if c.start {
-                let tol = if c.u <= 0.0 { half } else { 0.0 };
                 [c.u - c.table.window, c.u + tol]
             } else {
-                let tol = if c.u >= eps_alpha { half } else { 0.0 };
                 [c.u - tol, c.u + c.table.window]
             })
         };
@@ -1565,12 +1578,10 @@ impl TabulatedMesh {
     /// ε_α) counts as at the corner. The one test both candidate lists use.
     #[inline(always)]
     fn beyond_corner(&self, c: &Corner, u: f64) -> Option<f64> {
-        let half = 0.5 * self.lag_step;
+        let tol = c.end_tol(0.5 * self.lag_step, self.eps_alpha);
         let (du, inside) = if c.start {
-            let tol = if c.u <= 0.0 { half } else { 0.0 };
             (c.u - u, u < c.u + tol)
         } else {
-            let tol = if c.u >= self.eps_alpha { half } else { 0.0 };
             (u - c.u, u > c.u - tol)
         };
         inside.then_some(du)
@@ -1972,11 +1983,7 @@ impl TabulatedMesh {
     /// The [`MeshMoments`] at `s` in one pass over the slices in contact (the hot path of the
     /// dynamics: nothing is materialised), with the [`ErrorCoupling`] applied.
     pub fn moments_at(&self, s: f64) -> MeshMoments {
-        if self.m_step > 0
-            && self.lag_step > 0.0
-            && (!self.has_errors || self.error_coupling == ErrorCoupling::Equivalent)
-            && s.is_finite()
-        {
+        if self.aligned() && s.is_finite() {
             return self.moments_aligned(s);
         }
         let mut a = MeshMoments::default();
@@ -2004,6 +2011,15 @@ impl TabulatedMesh {
             a.e_max = e;
         }
         a
+    }
+
+    /// Whether [`Self::moments_at`] takes the aligned path: a helical mesh whose table grid
+    /// divides the slice lag step, with the equivalent coupling or no separations.
+    #[inline(always)]
+    fn aligned(&self) -> bool {
+        self.m_step > 0
+            && self.lag_step > 0.0
+            && (!self.has_errors || self.error_coupling == ErrorCoupling::Equivalent)
     }
 
     /// [`Self::moments_at`] for the common case (helical, aligned table, equivalent or no
@@ -2035,13 +2051,21 @@ impl TabulatedMesh {
         a
     }
 
+    /// The first and last index of the pairs that may touch at `s = lag0 + base`.
+    #[inline(always)]
+    fn pair_bounds(&self, base: f64) -> (i64, i64) {
+        let half = 0.5 * self.lag_step;
+        (
+            ffloor(base - self.eps_alpha - self.eps_beta - half) as i64,
+            ffloor(base + half) as i64,
+        )
+    }
+
     /// The pairs that may touch at `s = lag0 + base`: the first and last pair index and the
     /// pinion and gear tooth of the first.
     #[inline(always)]
     fn pair_range(&self, base: f64) -> (i64, i64, usize, usize) {
-        let half = 0.5 * self.lag_step;
-        let n_hi = ffloor(base + half) as i64;
-        let n_lo = ffloor(base - self.eps_alpha - self.eps_beta - half) as i64;
+        let (n_lo, n_hi) = self.pair_bounds(base);
         let tp = rem_teeth(n_lo, self.teeth.0 as usize, self.inv_teeth.0);
         let tg = rem_teeth(n_lo, self.teeth.1 as usize, self.inv_teeth.1);
         (n_lo, n_hi, tp, tg)
@@ -2352,11 +2376,8 @@ impl TabulatedMesh {
     /// subtracted (while a wholly removed tooth is in mesh, the pairs are summed directly).
     #[inline]
     fn moments_tabled(&self, t: &MomentTable, s: f64) -> MeshMoments {
+        // s is finite here (`moments_at` takes the aligned path only then).
         let base = s - self.lag0;
-        if !base.is_finite() {
-            let (a, e) = self.aligned_sums(s, true);
-            return self.finish_aligned(a, e[0] + e[1]);
-        }
         let fl = ffloor(base);
         let (i, x) = t.grid.locate(base - fl);
         let kr = &t.k[i];
@@ -2400,9 +2421,7 @@ impl TabulatedMesh {
         e: &mut [f64; 2],
     ) -> bool {
         let (zp, zg) = (self.teeth.0 as usize, self.teeth.1 as usize);
-        let half = 0.5 * self.lag_step;
-        let n_hi = ffloor(base + half) as i64;
-        let n_lo = ffloor(base - self.eps_alpha - self.eps_beta - half) as i64;
+        let (n_lo, n_hi) = self.pair_bounds(base);
         // The teeth of pair n_lo from those of pair c (n_lo ≤ c, a few cycles back).
         let back = (c - n_lo) as usize;
         let (tp0, tg0) = if back <= zp.min(zg) {
@@ -2483,10 +2502,7 @@ impl TabulatedMesh {
     /// first use; helical aligned meshes with equivalent or no profile errors), and its
     /// number of intervals per mesh cycle.
     pub fn moment_table_intervals(&self) -> Option<usize> {
-        let aligned = self.m_step > 0
-            && self.lag_step > 0.0
-            && (!self.has_errors || self.error_coupling == ErrorCoupling::Equivalent);
-        if !aligned {
+        if !self.aligned() {
             return None;
         }
         self.moment_table().map(|t| t.grid.len())
@@ -2495,11 +2511,7 @@ impl TabulatedMesh {
     /// [`Self::moments_at`] summed pair by pair, without the table (the reference the table is
     /// tested on; the same as `moments_at` where no table applies).
     pub fn moments_summed(&self, s: f64) -> MeshMoments {
-        if self.m_step > 0
-            && self.lag_step > 0.0
-            && (!self.has_errors || self.error_coupling == ErrorCoupling::Equivalent)
-            && s.is_finite()
-        {
+        if self.aligned() && s.is_finite() {
             let (a, e) = self.aligned_sums(s, true);
             return self.finish_aligned(a, e[0] + e[1]);
         }
