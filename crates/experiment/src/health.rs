@@ -864,6 +864,154 @@ pub fn score_paths(
         .collect()
 }
 
+/// The inputs of `gearlab score`: the manifest's rows (`path,condition`), or the plain files
+/// with the model's only label ([`plain_label`]). Exactly one of the two must be given.
+pub fn score_inputs(
+    set: &ModelSet,
+    files: &[PathBuf],
+    manifest: Option<&Path>,
+) -> Result<Vec<Input>> {
+    match (manifest, files.is_empty()) {
+        (Some(m), true) => manifest_inputs(m, ManifestNeeds::default()),
+        (None, false) => {
+            let label = plain_label(set)?;
+            let mut v = plain_inputs(files);
+            v.iter_mut().for_each(|i| i.label.clone_from(&label));
+            Ok(v)
+        }
+        (Some(_), false) => Err(Error::Input {
+            key: "files, manifest".into(),
+            message: "give the files or a manifest, not both".into(),
+        }),
+        (None, true) => Err(Error::Input {
+            key: "files".into(),
+            message: "none given (give files or a manifest)".into(),
+        }),
+    }
+}
+
+/// One channel's scored files ([`score_channels`]).
+#[derive(Debug, Clone)]
+pub struct ChannelScores {
+    /// The channel the model was fitted on.
+    pub channel: String,
+    /// Its provenance.
+    pub provenance: Provenance,
+    /// One scored file per input, in input order.
+    pub scored: Vec<Scored>,
+    /// The rig's warnings for this model (`rig_warnings`).
+    pub rig_warnings: Vec<String>,
+}
+
+/// Scores every input with each model (one per channel, as `gearlab score --model A --model
+/// B`): each channel on its own, with `rig` or the rig recorded in its model. A second model
+/// of one channel is refused (key `models`) before any file is read; `progress` is called
+/// before each file and channel.
+pub fn score_channels(
+    models: &[(&ModelSet, &Provenance)],
+    rig: Option<(&Rig, &str)>,
+    inputs: &[Input],
+    mut progress: impl FnMut(&Input, &str),
+) -> Result<Vec<ChannelScores>> {
+    if models.is_empty() {
+        return Err(Error::Input {
+            key: "models".into(),
+            message: "none given".into(),
+        });
+    }
+    for (k, (_, p)) in models.iter().enumerate() {
+        if models[..k].iter().any(|(_, q)| q.channel == p.channel) {
+            return Err(Error::Input {
+                key: "models".into(),
+                message: format!(
+                    "model {} is a second model of channel {} (give one model per channel)",
+                    k + 1,
+                    p.channel
+                ),
+            });
+        }
+    }
+    let mut out = Vec::with_capacity(models.len());
+    for (set, prov) in models {
+        let (rig, origin) = match rig {
+            Some((r, o)) => (r, o.to_string()),
+            None => (
+                &prov.rig,
+                format!("{} (recorded in the model)", prov.rig_path),
+            ),
+        };
+        let mut scored = Vec::with_capacity(inputs.len());
+        for i in inputs {
+            progress(i, &prov.channel);
+            scored.push(score_file(set, prov, rig, i, None)?);
+        }
+        out.push(ChannelScores {
+            channel: prov.channel.clone(),
+            provenance: (*prov).clone(),
+            scored,
+            rig_warnings: rig_warnings(rig, &origin),
+        });
+    }
+    Ok(out)
+}
+
+/// One verdict per input from every channel's diagnosis ([`health_indicator::diagnose_recording`],
+/// `docs/detector.md` §10), in input order; each verdict's file is the input's path.
+pub fn recording_verdicts(
+    channels: &[ChannelScores],
+    inputs: &[Input],
+) -> Result<Vec<health_indicator::RecordingLocalisation>> {
+    inputs
+        .iter()
+        .enumerate()
+        .map(|(k, input)| {
+            let diag: Vec<(String, &FileDiagnosis)> = channels
+                .iter()
+                .filter_map(|c| c.scored.get(k).map(|s| (c.channel.clone(), &s.diagnosis)))
+                .collect();
+            let file = input.path.display().to_string();
+            Ok(health_indicator::diagnose_recording(&file, &diag)?)
+        })
+        .collect()
+}
+
+/// The JSON of one localisation, as `gearlab score --json` prints it in `localisation`.
+pub fn localisation_json(l: &health_indicator::Localisation, condition: &str) -> serde_json::Value {
+    serde_json::json!({
+        "file": l.file, "alarm": l.alarm, "kind": l.kind.name(), "shaft": l.shaft,
+        "teeth": l.teeth, "sigma": l.sigma, "threshold": l.threshold,
+        "gear_sigma": l.gear_sigma, "other_sigma": l.other_sigma,
+        "evidence_ratio": l.evidence_ratio,
+        "other_anomalies": l.other_anomalies.iter().map(|i| serde_json::json!({
+            "shaft": i.shaft, "teeth": i.teeth, "hi": i.hi, "sigma": i.sigma,
+        })).collect::<Vec<_>>(),
+        "candidate_shaft": l.candidate.as_ref().map(|c| c.0.clone()),
+        "candidate_teeth": l.candidate.as_ref().map(|c| c.1),
+        "condition": condition,
+    })
+}
+
+/// The JSON of one per-recording verdict: the verdict's localisation, the deciding channel
+/// and every channel's localisation under the recording's threshold.
+pub fn recording_json(
+    r: &health_indicator::RecordingLocalisation,
+    condition: &str,
+) -> serde_json::Value {
+    let mut j = localisation_json(&r.verdict, condition);
+    j["deciding_channel"] = serde_json::json!(r.channel);
+    j["channels"] = serde_json::json!(
+        r.channels
+            .iter()
+            .map(|c| {
+                let mut cj = localisation_json(&c.localisation, condition);
+                cj["channel"] = serde_json::json!(c.channel);
+                cj
+            })
+            .collect::<Vec<_>>()
+    );
+    j
+}
+
 /// Largest magnitude of a model statistic (feature means and spreads, calibration means and
 /// spreads) that a fit of measured data can give, and its inverse the smallest spread. A
 /// statistic beyond it cannot come from a training set of float64 samples in SI units, and the

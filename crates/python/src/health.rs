@@ -3,7 +3,7 @@
 //! fitted here equals the CLI's and either side scores the other's files; this module adds only
 //! the array entry points (`fit_sa`, scoring SAs given as arrays).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use health_indicator::condition::DEFAULT_CONDITION;
 use health_indicator::localise::shaft_order_features;
@@ -14,22 +14,12 @@ use health_indicator::{
 use order_tracking::Rig;
 
 pub use gear_experiment::health::{
-    FitOptions, Provenance, ScoreRow, calibration, check_model, fit_inputs, gear_name,
-    plain_inputs, score_paths, score_rows, shown_features,
+    FitOptions, Input, Provenance, ScoreRow, calibration, check_model, fit_inputs, gear_name,
+    localisation_json, manifest_inputs, plain_inputs, recording_json, recording_verdicts,
+    score_channels, score_inputs, score_paths, score_rows, shown_features,
 };
 
 use crate::error::{Context, Result};
-
-/// Fits every gear of the chosen shafts on healthy files, exactly as `gearlab fit --rig RIG
-/// --healthy FILES…` does; `rig_path` is recorded in the provenance.
-pub fn fit_files(
-    rig: &Rig,
-    rig_path: &Path,
-    healthy: &[PathBuf],
-    o: &FitOptions,
-) -> Result<ModelSet> {
-    Ok(fit_inputs(rig, rig_path, &plain_inputs(healthy), o, |_| {})?.set)
-}
 
 /// Scores files with a model set, as `gearlab score FILE…` does (`rig`: read the files with
 /// this rig instead of the model's): one row per file, shaft, gear and block.

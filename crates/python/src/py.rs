@@ -189,6 +189,132 @@ fn rig_for(path: &Path, rig: Option<&Path>) -> PyResult<Rig> {
         .map_err(|e| err(e.into()))
 }
 
+/// Raises each warning as a Python `UserWarning`.
+fn warn_all(py: Python<'_>, warnings: &[String]) -> PyResult<()> {
+    if warnings.is_empty() {
+        return Ok(());
+    }
+    let w = py.import("warnings")?;
+    for msg in warnings {
+        w.call_method1("warn", (msg.as_str(),))?;
+    }
+    Ok(())
+}
+
+/// The files of `diagnose`: `data` (paths) or `manifest`, labelled as `gearlab score` does.
+fn diagnose_inputs(
+    set: &ModelSet,
+    data: Option<&Bound<'_, PyAny>>,
+    manifest: Option<&Path>,
+) -> PyResult<Vec<health::Input>> {
+    let files = match data {
+        Some(d) => {
+            paths_arg(d)?.ok_or_else(|| invalid("data must be a path or a list of paths"))?
+        }
+        None => Vec::new(),
+    };
+    health::score_inputs(set, &files, manifest).map_err(|e| err(e.into()))
+}
+
+/// Scores the files with each model (one per channel) and returns the `localisation`
+/// entries `gearlab score --json` prints: per file with one model, per recording with several.
+fn diagnose_files(
+    py: Python<'_>,
+    models: &[&HealthModel],
+    data: Option<&Bound<'_, PyAny>>,
+    manifest: Option<PathBuf>,
+    rig: Option<PathBuf>,
+) -> PyResult<Vec<Value>> {
+    let first = models
+        .first()
+        .ok_or_else(|| invalid("models: none given"))?;
+    let provs = models
+        .iter()
+        .map(|m| health::Provenance::of(&m.set, "the model").map_err(|e| err(e.into())))
+        .collect::<PyResult<Vec<_>>>()?;
+    let inputs = diagnose_inputs(&first.set, data, manifest.as_deref())?;
+    let rig = match &rig {
+        Some(p) => Some((load_rig(p)?, p.display().to_string())),
+        None => None,
+    };
+    let pairs: Vec<(&ModelSet, &health::Provenance)> =
+        models.iter().map(|m| &m.set).zip(&provs).collect();
+    let (values, warnings) = py
+        .detach(|| -> crate::Result<(Vec<Value>, Vec<String>)> {
+            let per = health::score_channels(
+                &pairs,
+                rig.as_ref().map(|(r, o)| (r, o.as_str())),
+                &inputs,
+                |_, _| {},
+            )?;
+            let several = per.len() > 1;
+            let mut warnings = Vec::new();
+            for c in &per {
+                warnings.extend(c.rig_warnings.iter().cloned());
+                for s in &c.scored {
+                    warnings.extend(s.warnings().into_iter().map(|w| {
+                        if several {
+                            format!("{}: {w}", c.channel)
+                        } else {
+                            w
+                        }
+                    }));
+                }
+            }
+            let values = if several {
+                health::recording_verdicts(&per, &inputs)?
+                    .iter()
+                    .zip(&inputs)
+                    .map(|(r, i)| health::recording_json(r, &i.label))
+                    .collect()
+            } else {
+                per[0]
+                    .scored
+                    .iter()
+                    .map(|s| {
+                        let mut j =
+                            health::localisation_json(&s.diagnosis.localisation, &s.input.label);
+                        j["file"] = Value::from(s.input.path.display().to_string());
+                        j
+                    })
+                    .collect()
+            };
+            Ok((values, warnings))
+        })
+        .map_err(err)?;
+    warn_all(py, &warnings)?;
+    Ok(values)
+}
+
+/// One verdict per recording from several sensors, as `gearlab score --model A --model B
+/// --json` gives them in `localisation` (`docs/detector.md` §10, "One verdict per recording"):
+/// `models`, one `HealthModel` per channel (each fitted on its own channel); `data` (paths)
+/// or `manifest` as for `HealthModel.diagnose`. One dict per file: the verdict's keys as
+/// `HealthModel.diagnose` gives them, plus "deciding_channel" and "channels" (each channel's
+/// localisation under the recording's threshold, with its "channel"). Warnings are raised as
+/// `UserWarning`, prefixed with the channel. Releases the GIL.
+#[pyfunction]
+#[pyo3(signature = (models, data=None, manifest=None, rig=None))]
+fn diagnose_recordings<'py>(
+    py: Python<'py>,
+    models: Vec<PyRef<'py, HealthModel>>,
+    data: Option<&Bound<'py, PyAny>>,
+    manifest: Option<PathBuf>,
+    rig: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyList>> {
+    let refs: Vec<&HealthModel> = models.iter().map(|m| &**m).collect();
+    if refs.len() < 2 {
+        return Err(invalid(
+            "models: give one model per channel, at least two (one model: HealthModel.diagnose)",
+        ));
+    }
+    let out = PyList::empty(py);
+    for v in diagnose_files(py, &refs, data, manifest, rig)? {
+        out.append(json_to_py(py, &v)?)?;
+    }
+    Ok(out)
+}
+
 /// Simulates one record of the 13-DOF gear-pair model, as `gearlab simulate` does.
 ///
 /// config: model config TOML (None: the embedded paper helical rig); fault: a state of the
@@ -869,25 +995,45 @@ impl HealthModel {
 #[pymethods]
 impl HealthModel {
     /// Fits the traditional and the sensitive HI of every gear of the rig (or of `shafts`) on
-    /// healthy files, exactly as `gearlab fit --rig RIG --healthy FILES…` does: one feature
-    /// record per block of `revs_per_block` revolutions per shaft, σ calibrated by
-    /// `calibration` (leave-one-out, in-sample, leave-one-file-out), the sensitive HI up to
-    /// `bandwidth_orders` (default: the measured content's top order). Releases the GIL.
+    /// healthy files, exactly as `gearlab fit --rig RIG --healthy FILES…` (or `--manifest
+    /// FILE.csv`) does: one feature record per block of `revs_per_block` revolutions per
+    /// shaft, σ calibrated by `calibration` (leave-one-out, in-sample, leave-one-file-out),
+    /// the sensitive HI up to `bandwidth_orders` (default: the measured content's top order).
+    /// `healthy` (a path or a list) or `manifest` (a CSV with header `path,condition`, paths
+    /// relative to it: one healthy reference per condition label and speed group,
+    /// `docs/detector.md` §10), not both. The fit's warnings are raised as `UserWarning`.
+    /// Releases the GIL.
     #[staticmethod]
-    #[pyo3(signature = (healthy, rig, channel=None, shafts=None, revs_per_block=4, calibration="leave-one-out", bandwidth_orders=None))]
+    #[pyo3(signature = (healthy=None, rig=None, channel=None, shafts=None, revs_per_block=4, calibration="leave-one-out", bandwidth_orders=None, manifest=None))]
     #[allow(clippy::too_many_arguments)]
     fn fit(
         py: Python<'_>,
-        healthy: &Bound<'_, PyAny>,
-        rig: PathBuf,
+        healthy: Option<&Bound<'_, PyAny>>,
+        rig: Option<PathBuf>,
         channel: Option<String>,
         shafts: Option<Vec<String>>,
         revs_per_block: usize,
         calibration: &str,
         bandwidth_orders: Option<u32>,
+        manifest: Option<PathBuf>,
     ) -> PyResult<Self> {
-        let files = paths_arg(healthy)?
-            .ok_or_else(|| invalid("healthy must be a path or a list of paths"))?;
+        let rig = rig.ok_or_else(|| invalid("rig: the rig TOML is required"))?;
+        let inputs = match (healthy, &manifest) {
+            (Some(h), None) => health::plain_inputs(
+                &paths_arg(h)?
+                    .ok_or_else(|| invalid("healthy must be a path or a list of paths"))?,
+            ),
+            (None, Some(m)) => {
+                health::manifest_inputs(m, health_indicator::ManifestNeeds::default())
+                    .map_err(|e| err(e.into()))?
+            }
+            (Some(_), Some(_)) => {
+                return Err(invalid(
+                    "healthy, manifest: give the files or a manifest, not both",
+                ));
+            }
+            (None, None) => return Err(invalid("healthy: none given (give files or manifest=)")),
+        };
         let r = load_rig(&rig)?;
         let o = FitOptions {
             channel,
@@ -896,10 +1042,11 @@ impl HealthModel {
             calibration: health::calibration(calibration).map_err(|e| err(e.into()))?,
             bandwidth_orders,
         };
-        let set = py
-            .detach(|| health::fit_files(&r, &rig, &files, &o))
-            .map_err(err)?;
-        Ok(Self { set })
+        let fitted = py
+            .detach(|| health::fit_inputs(&r, &rig, &inputs, &o, |_| {}))
+            .map_err(|e| err(e.into()))?;
+        warn_all(py, &fitted.warnings)?;
+        Ok(Self { set: fitted.set })
     }
 
     /// Fits the models of one gear (`teeth` teeth, on a shaft carrying `shaft_teeth`) on
@@ -1083,6 +1230,31 @@ impl HealthModel {
         Ok(out)
     }
 
+    /// Alarm and localisation of files, as `gearlab score --json` gives them in
+    /// `localisation`: one dict per file, {"file", "alarm", "kind" ("healthy", "gear" or
+    /// "other"), "shaft", "teeth" (the named gear, or None), "sigma" (the alarm statistic, file
+    /// σ), "threshold", "gear_sigma", "other_sigma", "evidence_ratio", "other_anomalies": [{"shaft",
+    /// "teeth", "hi", "sigma"}], "candidate_shaft", "candidate_teeth", "condition"} (rule in
+    /// `docs/detector.md` §10). `data`: a path or a list of paths (the model's only condition
+    /// label), or `manifest`: a CSV with header `path,condition` (paths relative to it).
+    /// `rig`: read the files with this rig TOML instead of the model's. Warnings (a speed
+    /// outside the trained range, a training file, how a file was read) are raised as
+    /// `UserWarning`. Releases the GIL.
+    #[pyo3(signature = (data=None, manifest=None, rig=None))]
+    fn diagnose<'py>(
+        &self,
+        py: Python<'py>,
+        data: Option<&Bound<'py, PyAny>>,
+        manifest: Option<PathBuf>,
+        rig: Option<PathBuf>,
+    ) -> PyResult<Bound<'py, PyList>> {
+        let out = PyList::empty(py);
+        for v in diagnose_files(py, &[self], data, manifest, rig)? {
+            out.append(json_to_py(py, &v)?)?;
+        }
+        Ok(out)
+    }
+
     /// The NA4/NB4 ensemble baseline of a gear ({"residual_variance", "envelope_variance"},
     /// the SA's unit squared), for `condition_metrics(..., baseline=)`; None if not recorded.
     #[pyo3(signature = (shaft=None, gear=None))]
@@ -1165,6 +1337,7 @@ fn _gearlab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(condition_metrics, m)?)?;
     m.add_function(wrap_pyfunction!(stiffness, m)?)?;
     m.add_function(wrap_pyfunction!(run_campaign, m)?)?;
+    m.add_function(wrap_pyfunction!(diagnose_recordings, m)?)?;
     m.add_class::<HealthModel>()?;
     Ok(())
 }

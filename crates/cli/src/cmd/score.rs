@@ -8,16 +8,18 @@
 use std::path::PathBuf;
 
 use anyhow::bail;
-use health_indicator::{Localisation, ManifestNeeds, RecordingLocalisation, diagnose_recording};
 use serde_json::json;
 
 use crate::cmd::Ctx;
-use crate::cmd::fit::{Input, load_rig, manifest_inputs, plain_inputs};
+use crate::cmd::fit::{Input, load_rig};
 use crate::output::Report;
 
 // The glue lives in gear-experiment (shared with the Python bindings).
-use gear_experiment::health::{Provenance, load_model, plain_label, rig_warnings, score_rows};
-pub use gear_experiment::health::{Scored, score_file};
+use gear_experiment::health::{
+    Provenance, load_model, recording_verdicts, rig_warnings, score_channels, score_inputs,
+    score_rows,
+};
+pub use gear_experiment::health::{Scored, localisation_json, recording_json, score_file};
 
 /// Arguments of `gearlab score`.
 #[derive(Debug, clap::Args)]
@@ -40,22 +42,6 @@ pub struct Args {
     /// Include every feature (also each segment's spectral energies) in the output.
     #[arg(long)]
     pub all_features: bool,
-}
-
-/// The JSON of one localisation.
-pub fn localisation_json(l: &Localisation, condition: &str) -> serde_json::Value {
-    json!({
-        "file": l.file, "alarm": l.alarm, "kind": l.kind.name(), "shaft": l.shaft,
-        "teeth": l.teeth, "sigma": l.sigma, "threshold": l.threshold,
-        "gear_sigma": l.gear_sigma, "other_sigma": l.other_sigma,
-        "evidence_ratio": l.evidence_ratio,
-        "other_anomalies": l.other_anomalies.iter().map(|i| json!({
-            "shaft": i.shaft, "teeth": i.teeth, "hi": i.hi, "sigma": i.sigma,
-        })).collect::<Vec<_>>(),
-        "candidate_shaft": l.candidate.as_ref().map(|c| c.0.clone()),
-        "candidate_teeth": l.candidate.as_ref().map(|c| c.1),
-        "condition": condition,
-    })
 }
 
 /// Rows, indicators and localisation of scored files, as JSON and text.
@@ -166,24 +152,6 @@ pub fn report(
     )
 }
 
-/// The JSON of one per-recording verdict: the verdict's localisation, the deciding channel
-/// and every channel's localisation under the recording's threshold.
-pub fn recording_json(r: &RecordingLocalisation, condition: &str) -> serde_json::Value {
-    let mut j = localisation_json(&r.verdict, condition);
-    j["deciding_channel"] = json!(r.channel);
-    j["channels"] = json!(
-        r.channels
-            .iter()
-            .map(|c| {
-                let mut cj = localisation_json(&c.localisation, condition);
-                cj["channel"] = json!(c.channel);
-                cj
-            })
-            .collect::<Vec<_>>()
-    );
-    j
-}
-
 /// Runs the subcommand.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     match args.model.as_slice() {
@@ -194,78 +162,62 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
 
 /// The inputs of `score`: the manifest's, or the plain files with the model's only label.
 fn inputs_of(args: &Args, set: &health_indicator::ModelSet) -> anyhow::Result<Vec<Input>> {
-    Ok(match &args.manifest {
-        Some(m) => manifest_inputs(m, ManifestNeeds::default())?,
-        None => {
-            let label = plain_label(set)?;
-            let mut v = plain_inputs(&args.files);
-            v.iter_mut().for_each(|i| i.label.clone_from(&label));
-            v
-        }
-    })
+    Ok(score_inputs(set, &args.files, args.manifest.as_deref())?)
 }
 
 /// Several models, one per channel: each channel scored on its own, one verdict per file.
 fn run_channels(args: &Args, ctx: &Ctx) -> anyhow::Result<Report> {
-    let mut per: Vec<(String, Vec<Scored>, serde_json::Value)> = Vec::new();
-    let mut warnings = Vec::new();
-    let mut inputs: Option<Vec<Input>> = None;
+    let mut loaded = Vec::with_capacity(args.model.len());
     for path in &args.model {
         let (set, prov) = load_model(path)?;
-        if per.iter().any(|(c, _, _)| *c == prov.channel) {
+        if loaded
+            .iter()
+            .any(|(_, p): &(_, Provenance)| p.channel == prov.channel)
+        {
             bail!(
                 "--model {}: a second model of channel {} (give one model per channel)",
                 path.display(),
                 prov.channel
             );
         }
-        let (rig, rig_origin) = match &args.rig {
-            Some(p) => (load_rig(p)?, p.display().to_string()),
-            None => (
-                prov.rig.clone(),
-                format!("{} (recorded in the model)", prov.rig_path),
-            ),
-        };
-        warnings.extend(rig_warnings(&rig, &rig_origin));
-        let ins = match &inputs {
-            Some(v) => v.clone(),
-            None => inputs_of(args, &set)?,
-        };
-        let mut scored = Vec::with_capacity(ins.len());
-        for i in &ins {
+        loaded.push((set, prov));
+    }
+    let rig = match &args.rig {
+        Some(p) => Some((load_rig(p)?, p.display().to_string())),
+        None => None,
+    };
+    let inputs = inputs_of(args, &loaded[0].0)?;
+    let models: Vec<_> = loaded.iter().map(|(s, p)| (s, p)).collect();
+    let per = score_channels(
+        &models,
+        rig.as_ref().map(|(r, o)| (r, o.as_str())),
+        &inputs,
+        |i, channel| {
             if !ctx.json {
-                eprintln!(
-                    "score: {} ({}, {})",
-                    i.path.display(),
-                    i.label,
-                    prov.channel
-                );
+                eprintln!("score: {} ({}, {channel})", i.path.display(), i.label);
             }
-            scored.push(score_file(&set, &prov, &rig, i, None)?);
-        }
-        let (mut value, _) = report(&scored, &prov, args.all_features);
+        },
+    )?;
+    let mut warnings = Vec::new();
+    let mut reports = Vec::with_capacity(per.len());
+    for c in &per {
+        warnings.extend(c.rig_warnings.iter().cloned());
+        let (mut value, _) = report(&c.scored, &c.provenance, args.all_features);
         if let Some(w) = value.as_object_mut().and_then(|o| o.remove("warnings")) {
             warnings.extend(
                 w.as_array()
                     .into_iter()
                     .flatten()
-                    .filter_map(|w| w.as_str().map(|w| format!("{}: {w}", prov.channel))),
+                    .filter_map(|w| w.as_str().map(|w| format!("{}: {w}", c.channel))),
             );
         }
-        inputs = Some(ins);
-        per.push((prov.channel.clone(), scored, value));
+        reports.push((c.channel.clone(), value));
     }
-    let inputs = inputs.unwrap_or_default();
     let mut localisation = Vec::new();
     let mut text = String::new();
-    for (k, input) in inputs.iter().enumerate() {
+    for (rec, input) in recording_verdicts(&per, &inputs)?.iter().zip(&inputs) {
         let file = input.path.display().to_string();
-        let diag: Vec<(String, &health_indicator::FileDiagnosis)> = per
-            .iter()
-            .filter_map(|(c, sc, _)| sc.get(k).map(|s| (c.clone(), &s.diagnosis)))
-            .collect();
-        let rec = diagnose_recording(&file, &diag)?;
-        let mut j = recording_json(&rec, &input.label);
+        let mut j = recording_json(rec, &input.label);
         j["file"] = json!(file);
         localisation.push(j);
         let l = &rec.verdict;
@@ -284,7 +236,7 @@ fn run_channels(args: &Args, ctx: &Ctx) -> anyhow::Result<Report> {
         ));
     }
     let mut channels = serde_json::Map::new();
-    for (c, _, v) in per {
+    for (c, v) in reports {
         channels.insert(c, v);
     }
     Ok(Report::new(

@@ -147,19 +147,29 @@ def stiffness(
 def run_campaign(config: Optional[PathLike], out: PathLike) -> Dict[str, Any]:
     """Runs a campaign TOML (None: the embedded paper campaign) into `out`; tables written."""
 
+def diagnose_recordings(
+    models: Sequence[HealthModel],
+    data: Union[PathLike, Sequence[PathLike], None] = None,
+    manifest: Optional[PathLike] = None,
+    rig: Optional[PathLike] = None,
+) -> List[Dict[str, Any]]:
+    """One verdict per recording from one model per channel (`gearlab score --model A --model B`)."""
+
 class HealthModel:
     """Fitted traditional and sensitive HIs per gear, in the `gearlab fit` JSON format."""
 
     @staticmethod
     def fit(
-        healthy: Union[PathLike, Sequence[PathLike]],
-        rig: PathLike,
+        healthy: Union[PathLike, Sequence[PathLike], None] = None,
+        rig: Optional[PathLike] = None,
         channel: Optional[str] = None,
         shafts: Optional[Sequence[str]] = None,
         revs_per_block: int = 4,
         calibration: str = "leave-one-out",
         bandwidth_orders: Optional[int] = None,
-    ) -> HealthModel: ...
+        manifest: Optional[PathLike] = None,
+    ) -> HealthModel:
+        """Fit on healthy files or a manifest (`path,condition`); `rig` is required."""
     @staticmethod
     def fit_sa(
         sa: ArrayLike,
@@ -189,6 +199,13 @@ class HealthModel:
         all_features: bool = False,
     ) -> List[Dict[str, Any]]:
         """One dict per block and gear, HIs in σ of the model's calibration."""
+    def diagnose(
+        self,
+        data: Union[PathLike, Sequence[PathLike], None] = None,
+        manifest: Optional[PathLike] = None,
+        rig: Optional[PathLike] = None,
+    ) -> List[Dict[str, Any]]:
+        """One alarm/localisation dict per file, as `gearlab score --json` `localisation`."""
     def baseline(self, shaft: Optional[str] = None, gear: Optional[str] = None) -> Optional[Baseline]: ...
     @property
     def gears(self) -> List[Dict[str, Any]]: ...

@@ -1,0 +1,117 @@
+"""Alarms and localisation from Python (`HealthModel.fit(manifest=)`, `HealthModel.diagnose`,
+`gearlab.diagnose_recordings`) against `gearlab fit` / `gearlab score --json` on the PHM09
+clips: the same models and the same verdicts, exactly (both call gear_experiment::health)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import gearlab
+from conftest import PHM, PHM_RIG
+
+CHANNELS = ["input_side", "output_side"]
+
+
+@pytest.fixture(scope="module")
+def manifests(tmp_path_factory):
+    d = tmp_path_factory.mktemp("diagnose")
+    train = d / "train.csv"
+    train.write_text(
+        "path,condition\n"
+        f"{PHM}/helical1_30hz_High_1_clip.zip,High\n"
+        f"{PHM}/helical1_50hz_High_1_clip.zip,High\n"
+    )
+    test = d / "test.csv"
+    test.write_text(
+        "path,condition\n"
+        f"{PHM}/helical2_30hz_High_1_clip.zip,High\n"
+        f"{PHM}/helical2_50hz_High_1_clip.zip,High\n"
+    )
+    return train, test
+
+
+@pytest.fixture(scope="module")
+def cli_models(cli, manifests, tmp_path_factory):
+    """`gearlab fit --manifest` per channel, 2 revolutions per block."""
+    train, _ = manifests
+    d = tmp_path_factory.mktemp("models")
+    out = {}
+    for ch in CHANNELS:
+        out[ch] = d / f"{ch}.json"
+        cli("fit", "--rig", PHM_RIG, "--channel", ch, "--manifest", train,
+            "--revs-per-block", "2", "--out", out[ch])
+    return out
+
+
+def test_fit_from_a_manifest_equals_gearlab_fit(cli_models, manifests):
+    train, _ = manifests
+    for ch in CHANNELS:
+        m = gearlab.HealthModel.fit(manifest=train, rig=PHM_RIG, channel=ch, revs_per_block=2)
+        assert json.loads(m.to_json()) == json.loads(cli_models[ch].read_text())
+
+
+def test_diagnose_equals_the_localisation_of_gearlab_score(cli, cli_models, manifests):
+    _, test = manifests
+    for ch in CHANNELS:
+        want = cli("score", "--model", cli_models[ch], "--manifest", test)["localisation"]
+        got = gearlab.HealthModel.load(cli_models[ch]).diagnose(manifest=test)
+        assert got == want
+        assert [g["kind"] for g in got] != [] and all(
+            g["kind"] in ("healthy", "gear", "other") for g in got
+        )
+        # alarm exactly when the alarm statistic exceeds the threshold (docs/detector.md §10)
+        assert all(g["alarm"] == (g["sigma"] > g["threshold"]) for g in got)
+    # plain paths take the model's only label (High), as `gearlab score FILE` does
+    m = gearlab.HealthModel.load(cli_models["input_side"])
+    f = PHM / "helical2_30hz_High_1_clip.zip"
+    want = cli("score", "--model", cli_models["input_side"], f)["localisation"]
+    assert m.diagnose(f) == want
+    assert want[0]["condition"] == "High"
+
+
+def test_diagnose_recordings_equals_gearlab_score_with_a_model_per_channel(
+    cli, cli_models, manifests
+):
+    _, test = manifests
+    paths = [cli_models[ch] for ch in CHANNELS]
+    want = cli("score", "--model", paths[0], "--model", paths[1], "--manifest", test)[
+        "localisation"
+    ]
+    got = gearlab.diagnose_recordings([gearlab.HealthModel.load(p) for p in paths], manifest=test)
+    assert got == want
+    assert len(got) == 2
+    for v in got:
+        assert sorted(c["channel"] for c in v["channels"]) == sorted(CHANNELS)
+        # the recording alarms only when an indicator exceeds the threshold on every sensor,
+        # so its statistic is never above any channel's own largest σ
+        assert all(v["sigma"] <= c["sigma"] + 1e-12 for c in v["channels"])
+
+
+def test_a_training_file_warns(cli_models):
+    m = gearlab.HealthModel.load(cli_models["input_side"])
+    with pytest.warns(UserWarning, match="a training file"):
+        m.diagnose(PHM / "helical1_30hz_High_1_clip.zip")
+
+
+def test_bad_calls_name_the_argument(cli_models, manifests, tmp_path):
+    train, test = manifests
+    m = gearlab.HealthModel.load(cli_models["input_side"])
+    f = PHM / "helical2_30hz_High_1_clip.zip"
+    with pytest.raises(ValueError, match="not both"):
+        m.diagnose(f, manifest=test)
+    with pytest.raises(ValueError, match="none given"):
+        m.diagnose()
+    other = tmp_path / "unknown.csv"
+    other.write_text(f"path,condition\n{f},Medium\n")
+    with pytest.raises(ValueError, match="Medium"):
+        m.diagnose(manifest=other)
+    with pytest.raises(ValueError, match="at least two"):
+        gearlab.diagnose_recordings([m], manifest=test)
+    with pytest.raises(ValueError, match="second model of channel input_side"):
+        gearlab.diagnose_recordings([m, m], manifest=test)
+    with pytest.raises(ValueError, match="not both"):
+        gearlab.HealthModel.fit(f, rig=PHM_RIG, manifest=train)
+    with pytest.raises(ValueError, match="rig"):
+        gearlab.HealthModel.fit(manifest=train)
