@@ -709,6 +709,15 @@ fn evaluate_with_two_channels_adds_one_verdict_per_recording() {
         .unwrap();
     assert_eq!(chipped["n_files"], 2, "{chipped}");
     assert!(out.join("recordings.csv").is_file());
+    // The diagnosis plot per channel and per recording: a real PNG (its signature).
+    for dir in [out.join("input_side"), out.join("output_side"), out.clone()] {
+        let png = std::fs::read(dir.join("diagnosis.png")).unwrap();
+        assert!(
+            png.len() > 1000 && png.starts_with(b"\x89PNG\r\n\x1a\n"),
+            "{}",
+            dir.display()
+        );
+    }
     // Several channels need the manifest evaluation.
     let (ok, v) = gearlab(&[
         "evaluate",

@@ -437,6 +437,7 @@ struct ChannelRun {
 /// (written to `--out` with one channel, to `--out/CHANNEL/` with several) and, with several,
 /// one verdict per recording from all of them (`--out/evaluation.json`, `recording`).
 fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Report> {
+    crate::plot::check_format(&args.format)?;
     let rig = load_rig(&args.rig)?;
     let (shaft, teeth_on_shaft) = shaft_and_teeth(args, &rig)?;
     let gear = match args.gear.as_slice() {
@@ -606,6 +607,20 @@ fn recording_report(
         "channels": per_channel, "recording": recording,
     });
     write_json(&json_path, &summary)?;
+    let plot_path = args.out.join(format!("diagnosis.{}", args.format));
+    diagnosis_plot(
+        &plot_path,
+        &format!(
+            "{shaft}/{gear}, per recording ({})",
+            runs.iter()
+                .map(|r| r.channel.as_str())
+                .collect::<Vec<_>>()
+                .join(" + ")
+        ),
+        (shaft, gear),
+        &outcomes,
+        &thresholds,
+    )?;
     let mut text = String::new();
     for r in runs {
         text.push_str(&r.text);
@@ -634,10 +649,11 @@ fn recording_report(
         ));
     }
     text.push_str(&format!(
-        "recording alarm threshold {} σ (one channel's bound; an indicator must exceed it on every channel)\nwrote {}, {}\n",
+        "recording alarm threshold {} σ (one channel's bound; an indicator must exceed it on every channel)\nwrote {}, {}, {}\n",
         fmt_thresholds(&thresholds),
         csv_path.display(),
-        json_path.display()
+        json_path.display(),
+        plot_path.display()
     ));
     Ok(Report::new(
         json!({
@@ -826,6 +842,14 @@ fn run_channel(
         "warnings": score_json["warnings"],
     });
     write_json(&json_path, &summary)?;
+    let plot_path = out.join(format!("diagnosis.{}", args.format));
+    diagnosis_plot(
+        &plot_path,
+        &format!("{shaft}/{gear}, {channel}"),
+        (shaft.as_str(), gear),
+        &outcomes,
+        &thresholds,
+    )?;
     let mut text = format!(
         "{} {shaft}/{gear} {} HI, channel {channel}; trained on {} files; held-out healthy: {}\n\
          state            files    AUC  median σ  alarms  localisation\n",
@@ -876,9 +900,10 @@ fn run_channel(
         ));
     }
     text.push_str(&format!(
-        "wrote {}, {}\n",
+        "wrote {}, {}, {}\n",
         csv_path.display(),
-        json_path.display()
+        json_path.display(),
+        plot_path.display()
     ));
     Ok(ChannelRun {
         channel,
@@ -889,6 +914,91 @@ fn run_channel(
         csv_path,
         json_path,
     })
+}
+
+/// The diagnosis plot of a file-level evaluation (`diagnosis.png`): per test file, at its
+/// state on x (one column of points per verdict kind), the alarm statistic against the alarm
+/// threshold (log σ) and the gear evidence ratio against 0 (the gear is named above it).
+fn diagnosis_plot(
+    path: &Path,
+    title: &str,
+    (shaft, teeth): (&str, u32),
+    outcomes: &[FileOutcome],
+    thresholds: &[f64],
+) -> anyhow::Result<()> {
+    const FLOOR: f64 = 0.1;
+    const E_LIMIT: f64 = 6.0;
+    let mut states: Vec<String> = Vec::new();
+    for o in outcomes {
+        if !states.contains(&o.state) {
+            states.push(o.state.clone());
+        }
+    }
+    // the verdicts: healthy, the evaluated gear named, another gear named, other
+    let evaluated = |l: &health_indicator::Localisation| {
+        l.shaft.as_deref() == Some(shaft) && l.teeth == Some(teeth)
+    };
+    let kinds: [(String, Box<dyn Fn(&health_indicator::Localisation) -> bool>); 4] = [
+        ("healthy".into(), Box::new(|l| l.kind.name() == "healthy")),
+        (
+            format!("gear, {shaft}/{teeth} named"),
+            Box::new(|l| l.kind.name() == "gear" && evaluated(l)),
+        ),
+        (
+            "gear, another gear named".into(),
+            Box::new(|l| l.kind.name() == "gear" && !evaluated(l)),
+        ),
+        ("other".into(), Box::new(|l| l.kind.name() == "other")),
+    ];
+    let (mut alarm, mut evidence) = (Vec::new(), Vec::new());
+    for (k, (kind, is)) in kinds.iter().enumerate() {
+        let (mut xs, mut ys, mut es) = (Vec::new(), Vec::new(), Vec::new());
+        for (i, o) in outcomes.iter().filter(|o| is(&o.localisation)).enumerate() {
+            let col = states.iter().position(|s| *s == o.state).unwrap_or(0) as f64;
+            // one column per verdict, the files of a column spread a little apart
+            xs.push(col + (k as f64 - 1.5) * 0.18 + ((i % 5) as f64 - 2.0) * 0.02);
+            let sigma = o.localisation.sigma;
+            // below the floor (σ ≤ 0.1, negative or not finite): an open marker on the floor
+            ys.push(if sigma.is_finite() { sigma } else { 0.0 });
+            let e = o.localisation.evidence_ratio;
+            es.push(if e.is_nan() {
+                -E_LIMIT
+            } else {
+                e.clamp(-E_LIMIT, E_LIMIT)
+            });
+        }
+        let c = crate::plot::PALETTE[k % crate::plot::PALETTE.len()];
+        let label = format!("{kind} ({})", xs.len());
+        alarm.push(Series::points(label.clone(), xs.clone(), ys).color(c));
+        evidence.push(Series::points(label, xs, es).color(c));
+    }
+    let panels = [
+        Panel {
+            title: format!("{title}: alarm statistic per test file"),
+            x_label: "health state".into(),
+            y_label: "alarm statistic, file σ".into(),
+            series: alarm,
+            y_floor: Some(FLOOR),
+            hlines: thresholds
+                .iter()
+                .filter(|t| t.is_finite())
+                .map(|t| (*t, format!("alarm threshold {t:.2}σ")))
+                .collect(),
+            log_y: true,
+            x_categories: states.clone(),
+            ..Panel::default()
+        },
+        Panel {
+            title: format!("{title}: gear evidence ratio e (named where e > 0)"),
+            x_label: "health state".into(),
+            y_label: format!("e (clipped to ±{E_LIMIT}; no candidate at −{E_LIMIT})"),
+            series: evidence,
+            hlines: vec![(0.0, "e = 0".into())],
+            x_categories: states,
+            ..Panel::default()
+        },
+    ];
+    draw(path, &panels, 1300, 380)
 }
 
 /// The verdict's six cells shared by `files.csv` and `recordings.csv`: alarm, threshold, kind,
