@@ -935,25 +935,26 @@ fn diagnosis_plot(
         }
     }
     // the verdicts: healthy, the evaluated gear named, another gear named, other
-    let evaluated = |l: &health_indicator::Localisation| {
-        l.shaft.as_deref() == Some(shaft) && l.teeth == Some(teeth)
-    };
-    let kinds: [(String, Box<dyn Fn(&health_indicator::Localisation) -> bool>); 4] = [
-        ("healthy".into(), Box::new(|l| l.kind.name() == "healthy")),
-        (
-            format!("gear, {shaft}/{teeth} named"),
-            Box::new(|l| l.kind.name() == "gear" && evaluated(l)),
-        ),
-        (
-            "gear, another gear named".into(),
-            Box::new(|l| l.kind.name() == "gear" && !evaluated(l)),
-        ),
-        ("other".into(), Box::new(|l| l.kind.name() == "other")),
+    let kinds = [
+        "healthy".to_string(),
+        format!("gear, {shaft}/{teeth} named"),
+        "gear, another gear named".to_string(),
+        "other".to_string(),
     ];
+    let class = |l: &health_indicator::Localisation| match l.kind.name() {
+        "healthy" => 0,
+        "gear" if l.shaft.as_deref() == Some(shaft) && l.teeth == Some(teeth) => 1,
+        "gear" => 2,
+        _ => 3,
+    };
     let (mut alarm, mut evidence) = (Vec::new(), Vec::new());
-    for (k, (kind, is)) in kinds.iter().enumerate() {
+    for (k, kind) in kinds.iter().enumerate() {
         let (mut xs, mut ys, mut es) = (Vec::new(), Vec::new(), Vec::new());
-        for (i, o) in outcomes.iter().filter(|o| is(&o.localisation)).enumerate() {
+        for (i, o) in outcomes
+            .iter()
+            .filter(|o| class(&o.localisation) == k)
+            .enumerate()
+        {
             let col = states.iter().position(|s| *s == o.state).unwrap_or(0) as f64;
             // one column per verdict, the files of a column spread a little apart
             xs.push(col + (k as f64 - 1.5) * 0.18 + ((i % 5) as f64 - 2.0) * 0.02);
