@@ -737,3 +737,77 @@ fn evaluate_with_two_channels_adds_one_verdict_per_recording() {
     assert!(!ok);
     assert!(v["error"].as_str().unwrap().contains("--manifest"), "{v}");
 }
+
+/// Every write of `evaluate` stays below `--out`: with several channels each gets the folder
+/// `--out/CHANNEL/`, so a rig channel whose name is a path (`../escaped`) would have put its
+/// evaluation outside `--out`. It is refused before any file is read, naming the channel.
+/// With one training recording the alarm threshold is infinite: listed once, not once per file.
+#[test]
+fn evaluate_keeps_every_channel_folder_below_out() {
+    let dir = tmp("confined");
+    let rig_text = std::fs::read_to_string(root().join("configs/phm09-helical.toml"))
+        .unwrap()
+        .replace("input_side = 0", "\"../escaped\" = 0")
+        .replace("default_channel = \"input_side\"", "default_channel = \"output_side\"");
+    assert!(
+        rig_text.contains("\"../escaped\" = 0"),
+        "the rig names input_side = 0"
+    );
+    let rig = write(&dir, "rig.toml", &rig_text);
+    let clips = root().join("fixtures/phm09");
+    let manifest = write(
+        &dir,
+        "m.csv",
+        &format!(
+            "path,condition,state,split\n\
+             {0}/helical1_30hz_High_1_clip.zip,High,healthy,train\n\
+             {0}/helical1_50hz_High_1_clip.zip,High,healthy,test\n\
+             {0}/helical2_30hz_High_1_clip.zip,High,chipped,test\n",
+            clips.display()
+        ),
+    );
+    let out = dir.join("a/out");
+    let run = |channels: &[&str]| {
+        let mut args = vec![
+            "evaluate",
+            "--rig",
+            rig.to_str().unwrap(),
+            "--manifest",
+            manifest.to_str().unwrap(),
+            "--shaft",
+            "idler",
+            "--gear",
+            "24",
+            "--revs-per-block",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        for c in channels {
+            args.extend(["--channel", c]);
+        }
+        gearlab(&args)
+    };
+    let (ok, v) = run(&["../escaped", "output_side"]);
+    assert!(!ok, "{v}");
+    let msg = v["error"].as_str().unwrap();
+    assert!(
+        msg.contains("--channel \"../escaped\"") && msg.contains("rename the channel"),
+        "{msg}"
+    );
+    assert!(!dir.join("a/escaped").exists() && !dir.join("escaped").exists());
+    assert!(!out.exists(), "refused before any work: nothing written");
+    // The same channel alone is written to --out itself, which is fine.
+    let (ok, v) = run(&["../escaped"]);
+    assert!(ok, "{v}");
+    assert!(out.join("evaluation.json").is_file() && !dir.join("a/escaped").exists());
+    assert_eq!(
+        v["summary"]["alarm_thresholds"].as_array().unwrap().len(),
+        1,
+        "{v}"
+    );
+    assert!(
+        v["summary"]["alarm_thresholds"][0].is_null(),
+        "an infinite threshold is null in JSON"
+    );
+}

@@ -40,8 +40,9 @@ use crate::cmd::fit::{
     fit_analysed, gear_ref, load_rig, manifest_inputs, shaft_blocks,
 };
 use crate::cmd::score::{localisation_json, recording_json, report, score_file};
-use crate::output::{Report, write_atomic, write_json};
+use crate::output::{Report, plot_in};
 use crate::plot::{Panel, Series, draw};
+use gear_experiment::OutDir;
 
 /// How healthy blocks are split.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -308,9 +309,8 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             }));
         }
     }
-    let csv_path = args.out.join("evaluation.csv");
-    let json_path = args.out.join("evaluation.json");
-    write_atomic(&csv_path, csv.as_bytes())?;
+    let out = OutDir::create(&args.out)?;
+    let csv_path = out.write("evaluation.csv", csv.as_bytes())?;
     let summary = json!({
         "rig": rig.name, "shaft": shaft, "split": split_name, "seed": args.seed,
         "test_fraction": args.test_fraction, "calibration": cal_name,
@@ -318,7 +318,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         "healthy_files": args.healthy.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         "rows": table,
     });
-    write_json(&json_path, &summary)?;
+    let json_path = out.write_json("evaluation.json", &summary)?;
     // Plot like fig. 11: HI per state, both HIs, log y, 3σ and 6σ lines.
     let floor = 0.1;
     let mut panels = Vec::new();
@@ -365,7 +365,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             ..Panel::default()
         });
     }
-    let plot_path = args.out.join(format!("hi-per-state.{}", args.format));
+    let plot_path = plot_in(&out, &format!("hi-per-state.{}", args.format))?;
     draw(&plot_path, &panels, 900, 420)?;
     let mut text = format!(
         "{} shaft {shaft}, split {split_name}, calibration {cal_name}, bandwidth {bw} orders\n\
@@ -459,20 +459,23 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
             }
             v.push(channel_of(&rig, Some(c))?);
         }
+        // several channels: each is written to its own folder `--out/CHANNEL/`
+        if v.len() > 1 {
+            for c in &v {
+                if let Some(why) = gear_experiment::write::unsafe_name_reason(c) {
+                    bail!(
+                        "--channel {c:?}: the channel's name cannot name its folder below --out \
+                         ({why}); rename the channel in the rig"
+                    );
+                }
+            }
+        }
         v
     };
     let inputs = manifest_inputs(manifest, ManifestNeeds { state: true })?;
+    let out = OutDir::create(&args.out)?;
     if channels.len() == 1 {
-        let run = run_channel(
-            args,
-            &rig,
-            manifest,
-            &inputs,
-            &channels[0],
-            &args.out,
-            gear,
-            ctx,
-        )?;
+        let run = run_channel(args, &rig, manifest, &inputs, &channels[0], &out, gear, ctx)?;
         return Ok(Report::new(
             json!({
                 "csv": run.csv_path.display().to_string(),
@@ -490,12 +493,12 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
             manifest,
             &inputs,
             c,
-            &args.out.join(c),
+            &out.sub(c)?,
             gear,
             ctx,
         )?);
     }
-    recording_report(args, &rig, manifest, &shaft, gear, &runs)
+    recording_report(args, &rig, manifest, &shaft, gear, &runs, &out)
 }
 
 /// The per-recording verdicts of several channels' runs (the same test files in the same
@@ -509,6 +512,7 @@ fn recording_report(
     shaft: &str,
     gear: u32,
     runs: &[ChannelRun],
+    out: &OutDir,
 ) -> anyhow::Result<Report> {
     let first = runs
         .first()
@@ -537,9 +541,7 @@ fn recording_report(
             per.iter().map(|(c, _, d)| (c.clone(), *d)).collect();
         let rec = health_indicator::diagnose_recording(&o0.file, &diag)?;
         let t = rec.verdict.threshold;
-        if !thresholds.iter().any(|x| (x - t).abs() <= 1e-12 * t.abs()) {
-            thresholds.push(t);
-        }
+        push_threshold(&mut thresholds, t);
         let outcome = FileOutcome {
             file: o0.file.clone(),
             state: o0.state.clone(),
@@ -584,11 +586,7 @@ fn recording_report(
         outcomes.push(outcome);
     }
     let ev = summarise_files(&outcomes)?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    let csv_path = args.out.join("recordings.csv");
-    let json_path = args.out.join("evaluation.json");
-    write_atomic(&csv_path, csv.as_bytes())?;
+    let csv_path = out.write("recordings.csv", csv.as_bytes())?;
     let recording = json!({
         "channels": runs.iter().map(|r| r.channel.clone()).collect::<Vec<_>>(),
         "coexisting_weight": health_indicator::RECORDING_COEXISTING_WEIGHT,
@@ -606,8 +604,8 @@ fn recording_report(
         "false_alarm_rate": health_indicator::FALSE_ALARM_RATE,
         "channels": per_channel, "recording": recording,
     });
-    write_json(&json_path, &summary)?;
-    let plot_path = args.out.join(format!("diagnosis.{}", args.format));
+    let json_path = out.write_json("evaluation.json", &summary)?;
+    let plot_path = plot_in(out, &format!("diagnosis.{}", args.format))?;
     diagnosis_plot(
         &plot_path,
         &format!(
@@ -673,7 +671,7 @@ fn run_channel(
     manifest: &Path,
     inputs: &[Input],
     channel: &str,
-    out: &Path,
+    out: &OutDir,
     gear: u32,
     ctx: &Ctx,
 ) -> anyhow::Result<ChannelRun> {
@@ -788,9 +786,7 @@ fn run_channel(
     let mut thresholds: Vec<f64> = Vec::new();
     for (o, sc) in outcomes.iter().zip(&scored) {
         let t = o.localisation.threshold;
-        if !thresholds.iter().any(|x| (x - t).abs() <= 1e-12 * t.abs()) {
-            thresholds.push(t);
-        }
+        push_threshold(&mut thresholds, t);
         let l = &o.localisation;
         let ok = o.expect.as_ref().map(|e| e.matches(l));
         csv.push_str(&format!(
@@ -826,10 +822,7 @@ fn run_channel(
         j["expect_ok"] = json!(ok);
         files_json.push(j);
     }
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let csv_path = out.join("files.csv");
-    let json_path = out.join("evaluation.json");
-    write_atomic(&csv_path, csv.as_bytes())?;
+    let csv_path = out.write("files.csv", csv.as_bytes())?;
     let summary = json!({
         "rig": rig.name, "shaft": shaft, "teeth": gear, "hi": args.hi, "channel": channel,
         "manifest": manifest.display().to_string(), "revs_per_block": args.revs_per_block,
@@ -841,8 +834,8 @@ fn run_channel(
         "files": files_json, "indicators": score_json["indicators"],
         "warnings": score_json["warnings"],
     });
-    write_json(&json_path, &summary)?;
-    let plot_path = out.join(format!("diagnosis.{}", args.format));
+    let json_path = out.write_json("evaluation.json", &summary)?;
+    let plot_path = plot_in(out, &format!("diagnosis.{}", args.format))?;
     diagnosis_plot(
         &plot_path,
         &format!("{shaft}/{gear}, {channel}"),
@@ -1000,6 +993,17 @@ fn diagnosis_plot(
         },
     ];
     draw(path, &panels, 1300, 380)
+}
+
+/// Adds an alarm threshold to the list of distinct ones (equal, or within 1e-12 relative;
+/// infinite thresholds, with one training recording, are one).
+fn push_threshold(list: &mut Vec<f64>, t: f64) {
+    if !list
+        .iter()
+        .any(|x| *x == t || (x - t).abs() <= 1e-12 * t.abs())
+    {
+        list.push(t);
+    }
 }
 
 /// The verdict's six cells shared by `files.csv` and `recordings.csv`: alarm, threshold, kind,
