@@ -748,7 +748,10 @@ fn evaluate_keeps_every_channel_folder_below_out() {
     let rig_text = std::fs::read_to_string(root().join("configs/phm09-helical.toml"))
         .unwrap()
         .replace("input_side = 0", "\"../escaped\" = 0")
-        .replace("default_channel = \"input_side\"", "default_channel = \"output_side\"");
+        .replace(
+            "default_channel = \"input_side\"",
+            "default_channel = \"output_side\"",
+        );
     assert!(
         rig_text.contains("\"../escaped\" = 0"),
         "the rig names input_side = 0"
@@ -809,5 +812,52 @@ fn evaluate_keeps_every_channel_folder_below_out() {
     assert!(
         v["summary"]["alarm_thresholds"][0].is_null(),
         "an infinite threshold is null in JSON"
+    );
+}
+
+/// One verdict per recording compares the channels indicator by indicator, so models of
+/// different shafts cannot be combined: refused before any file is read (a missing file is
+/// never reached), naming both channels and what each covers.
+#[test]
+fn score_refuses_channel_models_of_different_shafts_before_reading() {
+    let dir = tmp("mixed-shafts");
+    let rig = root().join("configs/phm09-helical.toml");
+    let mut models = Vec::new();
+    for (ch, shaft) in [("input_side", "idler"), ("output_side", "output")] {
+        let m = dir.join(format!("{ch}.json"));
+        let (ok, v) = gearlab(&[
+            "fit",
+            "--rig",
+            rig.to_str().unwrap(),
+            "--channel",
+            ch,
+            "--shaft",
+            shaft,
+            "--revs-per-block",
+            "2",
+            "--healthy",
+            clip("helical1_30hz_High_1").to_str().unwrap(),
+            "--out",
+            m.to_str().unwrap(),
+        ]);
+        assert!(ok, "{v}");
+        models.push(m);
+    }
+    let (ok, v) = gearlab(&[
+        "score",
+        "--model",
+        models[0].to_str().unwrap(),
+        "--model",
+        models[1].to_str().unwrap(),
+        dir.join("no-such-file.zip").to_str().unwrap(),
+    ]);
+    assert!(!ok, "{v}");
+    let msg = v["error"].as_str().unwrap();
+    assert!(
+        msg.contains("channel output_side")
+            && msg.contains("output/z40")
+            && msg.contains("idler/z24")
+            && !msg.contains("no-such-file"),
+        "{msg}"
     );
 }

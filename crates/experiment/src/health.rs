@@ -931,6 +931,37 @@ pub fn score_channels(
             });
         }
     }
+    // One verdict per recording compares the channels indicator by indicator: every model
+    // must cover the same shafts and gears (checked before any file is read).
+    let covered = |set: &ModelSet| {
+        let mut g: Vec<String> = set
+            .gears()
+            .iter()
+            .map(|g| format!("{}/{}", g.shaft, g.gear))
+            .collect();
+        g.sort();
+        g.dedup();
+        g
+    };
+    let first = covered(models[0].0);
+    for (k, (set, p)) in models.iter().enumerate().skip(1) {
+        let this = covered(set);
+        if this != first {
+            return Err(Error::Input {
+                key: "models".into(),
+                message: format!(
+                    "model {} (channel {}) covers {}, model 1 (channel {}) covers {}: one \
+                     verdict per recording needs the same shafts and gears on every channel \
+                     (fit each channel with the same --shaft)",
+                    k + 1,
+                    p.channel,
+                    this.join(", "),
+                    models[0].1.channel,
+                    first.join(", ")
+                ),
+            });
+        }
+    }
     let mut out = Vec::with_capacity(models.len());
     for (set, prov) in models {
         let (rig, origin) = match rig {

@@ -115,3 +115,13 @@ def test_bad_calls_name_the_argument(cli_models, manifests, tmp_path):
         gearlab.HealthModel.fit(f, rig=PHM_RIG, manifest=train)
     with pytest.raises(ValueError, match="rig"):
         gearlab.HealthModel.fit(manifest=train)
+
+
+def test_channel_models_of_different_shafts_are_refused(manifests):
+    train, test = manifests
+    a = gearlab.HealthModel.fit(manifest=train, rig=PHM_RIG, channel="input_side",
+                                shafts=["idler"], revs_per_block=2)
+    b = gearlab.HealthModel.fit(manifest=train, rig=PHM_RIG, channel="output_side",
+                                shafts=["output"], revs_per_block=2)
+    with pytest.raises(ValueError, match="same shafts and gears"):
+        gearlab.diagnose_recordings([a, b], manifest=test)
