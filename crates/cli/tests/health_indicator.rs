@@ -861,3 +861,69 @@ fn score_refuses_channel_models_of_different_shafts_before_reading() {
         "{msg}"
     );
 }
+
+/// A condition label the model (for `score`) or the training files (for `evaluate`) do not
+/// know is refused before any file is read: the row's file does not even exist, and the
+/// message names the label, the file and the known labels.
+#[test]
+fn unknown_conditions_are_refused_before_any_file_is_read() {
+    let dir = tmp("unknown-condition");
+    let model = fit(&dir);
+    let missing = dir.join("not-read.zip");
+    let clips = root().join("fixtures/phm09");
+    let test = write(
+        &dir,
+        "test.csv",
+        &format!(
+            "path,condition\n{}/helical2_30hz_High_1_clip.zip,default\n{},Low\n",
+            clips.display(),
+            missing.display()
+        ),
+    );
+    let (ok, v) = gearlab(&[
+        "score",
+        "--model",
+        model.to_str().unwrap(),
+        "--manifest",
+        test.to_str().unwrap(),
+    ]);
+    assert!(!ok, "{v}");
+    let msg = v["error"].as_str().unwrap();
+    assert!(
+        msg.contains("`Low`") && msg.contains("not-read.zip") && msg.contains("known: default"),
+        "{msg}"
+    );
+    let labelled = write(
+        &dir,
+        "eval.csv",
+        &format!(
+            "path,condition,state,split\n\
+             {0}/helical1_30hz_High_1_clip.zip,High,healthy,train\n\
+             {0}/helical1_50hz_High_1_clip.zip,High,healthy,test\n\
+             {1},Low,chipped,test\n",
+            clips.display(),
+            missing.display()
+        ),
+    );
+    let (ok, v) = gearlab(&[
+        "evaluate",
+        "--rig",
+        root().join("configs/phm09-helical.toml").to_str().unwrap(),
+        "--manifest",
+        labelled.to_str().unwrap(),
+        "--shaft",
+        "idler",
+        "--gear",
+        "24",
+        "--out",
+        dir.join("ev").to_str().unwrap(),
+    ]);
+    assert!(!ok, "{v}");
+    let msg = v["error"].as_str().unwrap();
+    assert!(
+        msg.contains("`Low`")
+            && msg.contains("not-read.zip")
+            && msg.contains("training conditions: High"),
+        "{msg}"
+    );
+}

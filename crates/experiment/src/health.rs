@@ -890,6 +890,39 @@ pub fn score_inputs(
     }
 }
 
+/// Checks, before any file is read, that every input's condition label has a healthy
+/// reference in `set` (`origin` names the model in the message); a model without conditions
+/// (format version 1) scores any label. Every unknown label is listed with its files.
+pub fn check_labels(set: &ModelSet, inputs: &[Input], origin: &str) -> Result<()> {
+    let known = set.labels();
+    if known.is_empty() {
+        return Ok(());
+    }
+    let mut unknown: Vec<(String, Vec<String>)> = Vec::new();
+    for i in inputs.iter().filter(|i| !known.contains(&i.label)) {
+        let file = i.path.display().to_string();
+        match unknown.iter_mut().find(|(l, _)| *l == i.label) {
+            Some((_, files)) => files.push(file),
+            None => unknown.push((i.label.clone(), vec![file])),
+        }
+    }
+    if unknown.is_empty() {
+        return Ok(());
+    }
+    let list: Vec<String> = unknown
+        .iter()
+        .map(|(l, f)| format!("`{l}` ({} file(s): {})", f.len(), f.join(", ")))
+        .collect();
+    Err(Error::Input {
+        key: "condition".into(),
+        message: format!(
+            "{} has no healthy reference in {origin} (known: {})",
+            list.join("; "),
+            known.join(", ")
+        ),
+    })
+}
+
 /// One channel's scored files ([`score_channels`]).
 #[derive(Debug, Clone)]
 pub struct ChannelScores {
@@ -961,6 +994,13 @@ pub fn score_channels(
                 ),
             });
         }
+    }
+    for (k, (set, p)) in models.iter().enumerate() {
+        check_labels(
+            set,
+            inputs,
+            &format!("model {} (channel {})", k + 1, p.channel),
+        )?;
     }
     let mut out = Vec::with_capacity(models.len());
     for (set, prov) in models {

@@ -699,6 +699,29 @@ fn run_channel(
     if train_idx.is_empty() {
         bail!("manifest {}: no training files", manifest.display());
     }
+    // every test file's condition needs a training file of that condition (checked before
+    // any file is read)
+    let mut unknown: Vec<String> = Vec::new();
+    for (k, i) in inputs.iter().enumerate() {
+        if !train_idx.contains(&k) && !train_idx.iter().any(|&t| inputs[t].label == i.label) {
+            unknown.push(format!("{} (`{}`)", i.path.display(), i.label));
+        }
+    }
+    if !unknown.is_empty() {
+        let mut known: Vec<&str> = train_idx
+            .iter()
+            .map(|&t| inputs[t].label.as_str())
+            .collect();
+        known.sort_unstable();
+        known.dedup();
+        bail!(
+            "manifest {}, column `condition`: no training file of the condition of {} \
+             (training conditions: {})",
+            manifest.display(),
+            unknown.join(", "),
+            known.join(", ")
+        );
+    }
     let say = |m: String| {
         if !ctx.json {
             eprintln!("{m}");
