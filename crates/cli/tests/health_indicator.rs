@@ -927,3 +927,36 @@ fn unknown_conditions_are_refused_before_any_file_is_read() {
         "{msg}"
     );
 }
+
+/// `score --rig` reads the files with another rig; one of another gearbox (here the idler's
+/// speed ratio changed) would resample every file at the wrong shaft speed and score garbage
+/// (139σ on a 39σ file). It is refused before any file is read (the file does not exist),
+/// naming the key and both values.
+#[test]
+fn score_refuses_a_rig_of_another_gearbox() {
+    let dir = tmp("other-gearbox");
+    let model = fit(&dir);
+    let text = std::fs::read_to_string(root().join("configs/phm09-helical.toml")).unwrap();
+    let wrong = text.replace("ratio_to_tach = 0.3333333333333333", "ratio_to_tach = 0.25");
+    assert_ne!(
+        wrong, text,
+        "the rig states the idler ratio as 0.3333333333333333"
+    );
+    let rig = write(&dir, "wrong.toml", &wrong);
+    let (ok, v) = gearlab(&[
+        "score",
+        "--model",
+        model.to_str().unwrap(),
+        "--rig",
+        rig.to_str().unwrap(),
+        dir.join("not-read.zip").to_str().unwrap(),
+    ]);
+    assert!(!ok, "{v}");
+    let msg = v["error"].as_str().unwrap();
+    assert!(
+        msg.contains("wrong.toml")
+            && msg.contains("shafts.idler.ratio_to_tach: 0.25, the model's rig has 0.333")
+            && !msg.contains("not-read"),
+        "{msg}"
+    );
+}

@@ -854,6 +854,10 @@ pub fn score_paths(
     files: &[PathBuf],
     rig: Option<&Rig>,
 ) -> Result<Vec<Scored>> {
+    if let Some(r) = rig {
+        let shafts: Vec<String> = prov.shafts.keys().cloned().collect();
+        check_same_gearbox(&prov.rig, r, &shafts, "the rig given")?;
+    }
     let rig = rig.unwrap_or(&prov.rig);
     let label = plain_label(set)?;
     let mut inputs = plain_inputs(files);
@@ -887,6 +891,91 @@ pub fn score_inputs(
             key: "files".into(),
             message: "none given (give files or a manifest)".into(),
         }),
+    }
+}
+
+/// Relative tolerance on shaft speed ratios when a rig given for scoring is compared with the
+/// model's (ratios are written with about 16 digits, `0.3333333333333333`).
+const RATIO_TOL: f64 = 1e-9;
+
+/// Checks that `rig` (given to score files with instead of the rig recorded in the model,
+/// `origin` its file) describes the same gearbox for the model's `shafts`: each shaft exists
+/// with the same gear teeth, and the same speed ratios (to the tachometer shaft when both rigs
+/// put the tachometer on the same shaft, else between the shafts both rigs name). Channels,
+/// sampling rate and the tachometer's pulses may differ (another file layout). A wrong ratio
+/// would resample every file at the wrong shaft speed and score garbage in σ; every problem is
+/// listed before any file is read.
+pub fn check_same_gearbox(
+    model_rig: &Rig,
+    rig: &Rig,
+    shafts: &[String],
+    origin: &str,
+) -> Result<()> {
+    let mut problems = Vec::new();
+    let near = |a: f64, b: f64| (a - b).abs() <= RATIO_TOL * a.abs().max(b.abs());
+    for s in shafts {
+        let Some(m) = model_rig.shafts.get(s) else {
+            continue;
+        };
+        let Some(r) = rig.shafts.get(s) else {
+            problems.push(Problem::new(
+                format!("shafts.{s}"),
+                "missing: the model was fitted on this shaft",
+            ));
+            continue;
+        };
+        if m.gear_teeth != r.gear_teeth {
+            problems.push(Problem::new(
+                format!("shafts.{s}.gear_teeth"),
+                format!("{:?}, the model's rig has {:?}", r.gear_teeth, m.gear_teeth),
+            ));
+        }
+        if model_rig.tach.shaft == rig.tach.shaft && !near(m.ratio_to_tach, r.ratio_to_tach) {
+            problems.push(Problem::new(
+                format!("shafts.{s}.ratio_to_tach"),
+                format!(
+                    "{}, the model's rig has {} (tachometer on shaft {} in both)",
+                    r.ratio_to_tach, m.ratio_to_tach, rig.tach.shaft
+                ),
+            ));
+        }
+    }
+    if model_rig.tach.shaft != rig.tach.shaft {
+        // speeds relative to one shaft both rigs name: the model's tachometer shaft if the
+        // given rig has it, else the first in common
+        let mut common: Vec<&String> = model_rig
+            .shafts
+            .keys()
+            .filter(|k| rig.shafts.contains_key(*k))
+            .collect();
+        if let Some(t) = common.iter().position(|k| **k == model_rig.tach.shaft) {
+            common.swap(0, t);
+        }
+        if let Some((base, rest)) = common.split_first() {
+            let mb = model_rig.shafts[*base].ratio_to_tach;
+            let rb = rig.shafts[*base].ratio_to_tach;
+            for s in rest {
+                let m = model_rig.shafts[*s].ratio_to_tach / mb;
+                let r = rig.shafts[*s].ratio_to_tach / rb;
+                if !near(m, r) {
+                    problems.push(Problem::new(
+                        format!("shafts.{s}.ratio_to_tach"),
+                        format!(
+                            "gives shaft {s} {r} times the speed of shaft {base}, the model's \
+                             rig {m} times"
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::Config {
+            origin: format!("{origin} (the rig to score with, against the model's rig)"),
+            problems,
+        })
     }
 }
 
@@ -1001,6 +1090,10 @@ pub fn score_channels(
             inputs,
             &format!("model {} (channel {})", k + 1, p.channel),
         )?;
+        if let Some((r, o)) = rig {
+            let shafts: Vec<String> = p.shafts.keys().cloned().collect();
+            check_same_gearbox(&p.rig, r, &shafts, o)?;
+        }
     }
     let mut out = Vec::with_capacity(models.len());
     for (set, prov) in models {

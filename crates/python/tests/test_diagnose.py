@@ -125,3 +125,11 @@ def test_channel_models_of_different_shafts_are_refused(manifests):
                                 shafts=["output"], revs_per_block=2)
     with pytest.raises(ValueError, match="same shafts and gears"):
         gearlab.diagnose_recordings([a, b], manifest=test)
+
+
+def test_a_rig_of_another_gearbox_is_refused(cli_models, tmp_path):
+    m = gearlab.HealthModel.load(cli_models["input_side"])
+    wrong = tmp_path / "wrong.toml"
+    wrong.write_text(PHM_RIG.read_text().replace("gear_teeth = [48, 24]", "gear_teeth = [48, 25]"))
+    with pytest.raises(ValueError, match=r"shafts\.idler\.gear_teeth"):
+        m.diagnose(PHM / "helical2_30hz_High_1_clip.zip", rig=wrong)

@@ -16,8 +16,8 @@ use crate::output::Report;
 
 // The glue lives in gear-experiment (shared with the Python bindings).
 use gear_experiment::health::{
-    Provenance, check_labels, load_model, recording_verdicts, rig_warnings, score_channels,
-    score_inputs, score_rows,
+    Provenance, check_labels, check_same_gearbox, load_model, recording_verdicts, rig_warnings,
+    score_channels, score_inputs, score_rows,
 };
 pub use gear_experiment::health::{Scored, localisation_json, recording_json, score_file};
 
@@ -263,6 +263,10 @@ fn run_one(args: &Args, model: &std::path::Path, ctx: &Ctx) -> anyhow::Result<Re
     let mut warnings = rig_warnings(&rig, &rig_origin);
     let inputs = inputs_of(args, &set)?;
     check_labels(&set, &inputs, &model.display().to_string())?;
+    if args.rig.is_some() {
+        let shafts: Vec<String> = prov.shafts.keys().cloned().collect();
+        check_same_gearbox(&prov.rig, &rig, &shafts, &rig_origin)?;
+    }
     let mut scored = Vec::with_capacity(inputs.len());
     for i in &inputs {
         if !ctx.json {
