@@ -174,7 +174,7 @@ pub enum Error {
         rig_hz: f64,
     },
     /// The rig names a channel by a file channel name the file does not have.
-    #[error("{}: channel '{channel}' is the file's channel '{file_channel}', but the file has {}", path.display(), if available.is_empty() { "no channel names".to_string() } else { available.join(", ") })]
+    #[error("{}: channel '{channel}' is the file's channel '{file_channel}', but the file has {}", path.display(), if available.is_empty() { "no channel names (a text file names its columns in one header line, one name per column; else map the channel by column index in [channels])".to_string() } else { available.join(", ") })]
     UnknownFileChannel {
         /// The file.
         path: PathBuf,

@@ -476,9 +476,21 @@ pub fn read_table_of(path: &Path, opts: &ReadOptions) -> Result<Option<Table>> {
     let ext = raw_ext.to_string_lossy().to_ascii_lowercase();
     let t = match ext.as_str() {
         "txt" | "csv" | "tsv" | "dat" | "asc" => {
-            Table::of_columns(text::read_table_limited(path, opts.max_input_bytes)?)
+            let (names, columns) = text::read_table_named_limited(path, opts.max_input_bytes)?;
+            Table {
+                columns,
+                names,
+                ..Table::default()
+            }
         }
-        "zip" => Table::of_columns(text::read_zip_table_limited(path, opts.max_input_bytes)?),
+        "zip" => {
+            let (names, columns) = text::read_zip_table_named_limited(path, opts.max_input_bytes)?;
+            Table {
+                columns,
+                names,
+                ..Table::default()
+            }
+        }
         "wav" => {
             let (cols, fs) = read_wav(path)?;
             Table {

@@ -58,11 +58,59 @@ fn has_decimal_commas(line: &str) -> bool {
         || line.contains(';') && fields.iter().any(|f| is_decimal_comma(f))
 }
 
+/// The fields of a line. A line holding `,` or `;` is delimited: its fields lie between the
+/// separators (whitespace around them is trimmed, and whitespace inside one splits it further,
+/// as in `1, 2 3`); an empty field there is `None`, except trailing ones (`1;2;3;`, an export
+/// habit), which are dropped. Other lines are split on whitespace.
+fn fields(line: &str) -> Vec<Option<&str>> {
+    if !line.contains([',', ';']) {
+        return line.split_whitespace().map(Some).collect();
+    }
+    let mut out: Vec<Option<&str>> = Vec::new();
+    for part in line.split([',', ';']) {
+        let part = part.trim();
+        if part.is_empty() {
+            out.push(None);
+        } else {
+            out.extend(part.split_whitespace().map(Some));
+        }
+    }
+    while out.last() == Some(&None) {
+        out.pop();
+    }
+    out
+}
+
+/// The names of a header line (every field, empty ones as `""`), split like a data row but
+/// keeping spaces inside a delimited field (`acc [g],tach [V]`).
+fn header_names(line: &str) -> Vec<String> {
+    let mut names: Vec<String> = if line.contains([',', ';']) {
+        line.split([',', ';'])
+            .map(|f| f.trim().to_string())
+            .collect()
+    } else {
+        line.split_whitespace().map(str::to_string).collect()
+    };
+    while names.last().is_some_and(String::is_empty) {
+        names.pop();
+    }
+    names
+}
+
 /// Parses a table; `origin` names the source in errors. Returns the columns.
 pub fn parse_table(origin: &Path, text: &str) -> Result<Vec<Vec<f64>>> {
+    parse_table_named(origin, text).map(|(_, cols)| cols)
+}
+
+/// Parses a table and its header: the header's names when the file has a header line with one
+/// name per column (else none), and the columns. An empty field between two separators of a
+/// delimited row (`1,,3`) is an error naming the line and the column: read as nothing, it
+/// would shift every later column onto the wrong channel.
+pub fn parse_table_named(origin: &Path, text: &str) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
     let mut cols: Vec<Vec<f64>> = Vec::new();
     let mut seen_data = false;
     let mut header_allowed = true;
+    let mut header: Vec<String> = Vec::new();
     let mut row: Vec<f64> = Vec::new();
     for (line_no, raw) in lines(text) {
         let line = raw.trim();
@@ -82,10 +130,12 @@ pub fn parse_table(origin: &Path, text: &str) -> Result<Vec<Vec<f64>>> {
         }
         row.clear();
         let mut bad_field: Option<&str> = None;
-        for field in line
-            .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
-            .filter(|f| !f.is_empty())
-        {
+        let mut empty_at: Option<usize> = None;
+        for (i, field) in fields(line).into_iter().enumerate() {
+            let Some(field) = field else {
+                empty_at.get_or_insert(i);
+                continue;
+            };
             match field.parse::<f64>() {
                 Ok(v) => row.push(v),
                 Err(_) => {
@@ -97,12 +147,25 @@ pub fn parse_table(origin: &Path, text: &str) -> Result<Vec<Vec<f64>>> {
         if let Some(field) = bad_field {
             if header_allowed && !seen_data {
                 header_allowed = false;
+                header = header_names(line);
                 continue;
             }
             return Err(Error::Parse {
                 path: origin.to_path_buf(),
                 line: line_no,
                 message: format!("'{}' is not a number", escape(field.as_bytes(), 40)),
+            });
+        }
+        if let Some(i) = empty_at {
+            return Err(Error::Parse {
+                path: origin.to_path_buf(),
+                line: line_no,
+                message: format!(
+                    "field {} is empty ('{}'): an empty column would shift every later column \
+                     onto another channel; fill it or remove the column",
+                    i + 1,
+                    escape(line.as_bytes(), 60)
+                ),
             });
         }
         header_allowed = false;
@@ -125,7 +188,10 @@ pub fn parse_table(origin: &Path, text: &str) -> Result<Vec<Vec<f64>>> {
             path: origin.to_path_buf(),
         });
     }
-    Ok(cols)
+    if header.len() != cols.len() || header.iter().any(String::is_empty) {
+        header.clear();
+    }
+    Ok((header, cols))
 }
 
 /// Reads a text table from a file (at most [`DEFAULT_MAX_INPUT_BYTES`]).
@@ -135,13 +201,21 @@ pub fn read_table(path: &Path) -> Result<Vec<Vec<f64>>> {
 
 /// Reads a text table from a file of at most `max_bytes` bytes.
 pub fn read_table_limited(path: &Path, max_bytes: u64) -> Result<Vec<Vec<f64>>> {
+    read_table_named_limited(path, max_bytes).map(|(_, cols)| cols)
+}
+
+/// [`read_table_limited`] with the header's column names ([`parse_table_named`]).
+pub fn read_table_named_limited(
+    path: &Path,
+    max_bytes: u64,
+) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
     let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let bytes = read_capped(f, path, max_bytes, 0).map_err(|e| match e {
         Capped::Io(e) => Error::io(path, e),
         Capped::Over(e) => e,
     })?;
     let text = String::from_utf8_lossy(&bytes);
-    parse_table(path, &text)
+    parse_table_named(path, &text)
 }
 
 enum Capped {
@@ -185,6 +259,14 @@ pub fn read_zip_table(path: &Path) -> Result<Vec<Vec<f64>>> {
 /// [`read_zip_table`] reading at most `max_bytes` decompressed bytes of the member: a small
 /// archive that inflates to gigabytes stops at the cap with [`Error::TooLarge`].
 pub fn read_zip_table_limited(path: &Path, max_bytes: u64) -> Result<Vec<Vec<f64>>> {
+    read_zip_table_named_limited(path, max_bytes).map(|(_, cols)| cols)
+}
+
+/// [`read_zip_table_limited`] with the header's column names ([`parse_table_named`]).
+pub fn read_zip_table_named_limited(
+    path: &Path,
+    max_bytes: u64,
+) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
     let zerr = |m: String| Error::Zip {
         path: path.to_path_buf(),
         message: m,
@@ -213,7 +295,7 @@ pub fn read_zip_table_limited(path: &Path, max_bytes: u64) -> Result<Vec<Vec<f64
         Capped::Over(e) => e,
     })?;
     let text = String::from_utf8_lossy(&bytes);
-    parse_table(&origin, &text)
+    parse_table_named(&origin, &text)
 }
 
 #[cfg(test)]
