@@ -110,6 +110,19 @@ pub fn split_records(n: usize, test_fraction: f64, seed: u64) -> Result<SplitInd
     Ok(SplitIndices { train, test })
 }
 
+/// How [`split_groups`] divides `n_groups` distinct groups: `(train, test)`, with
+/// `test = max(1, round(f·G))`, at most `G − 1`. Lets a caller check a planned split (for
+/// example that at least two groups remain for training) before any record exists.
+pub fn group_split_sizes(n_groups: usize, test_fraction: f64) -> (usize, usize) {
+    if n_groups < 2 {
+        return (n_groups, 0);
+    }
+    let n_test = ((test_fraction * n_groups as f64).round() as usize)
+        .max(1)
+        .min(n_groups - 1);
+    (n_groups - n_test, n_test)
+}
+
 /// Splits records by group label: `max(1, round(f·G))` of the `G` distinct groups go to test.
 pub fn split_groups(groups: &[String], test_fraction: f64, seed: u64) -> Result<SplitIndices> {
     let mut names: Vec<&String> = groups.iter().collect();
@@ -122,9 +135,7 @@ pub fn split_groups(groups: &[String], test_fraction: f64, seed: u64) -> Result<
             min: 2,
         });
     }
-    let n_test = ((test_fraction * names.len() as f64).round() as usize)
-        .max(1)
-        .min(names.len() - 1);
+    let (_, n_test) = group_split_sizes(names.len(), test_fraction);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     names.shuffle(&mut rng);
     let test_names = &names[..n_test];

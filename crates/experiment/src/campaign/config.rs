@@ -280,6 +280,24 @@ impl CampaignConfig {
                 "campaign.train_fraction",
                 "must lie strictly between 0 and 1",
             ));
+        } else if c.healthy_records >= 3 {
+            // The evaluation splits the healthy records exactly so (`split_groups`): a
+            // standardisation needs two training records, whatever the fraction says.
+            let (train, test) = health_indicator::eval::group_split_sizes(
+                c.healthy_records,
+                1.0 - c.train_fraction,
+            );
+            if train < 2 {
+                problems.push(Problem::new(
+                    "campaign.train_fraction",
+                    format!(
+                        "train_fraction = {} of healthy_records = {} leaves {train} healthy \
+                         record(s) to train on ({test} to test): the standardisation needs at \
+                         least 2; raise train_fraction or healthy_records",
+                        c.train_fraction, c.healthy_records
+                    ),
+                ));
+            }
         }
         let mut seen = Vec::new();
         for (i, d) in c.detectors.iter().enumerate() {

@@ -1,0 +1,57 @@
+//! Campaign plans that the evaluation could not honour are refused when the campaign is
+//! resolved, naming the key (found by trying the tool off its default path).
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use gear_experiment::campaign::config::CampaignConfig;
+
+fn campaign(healthy: usize, train_fraction: f64) -> CampaignConfig {
+    let text = format!(
+        "[campaign]\nname = \"t\"\nspeeds_rps = [45.0]\nstates = [\"healthy\", \"CT2\"]\n\
+         records_per_state = 1\nhealthy_records = {healthy}\nseconds_per_record = 0.3\n\
+         revs_per_block = 2\nseed = 1\ntrain_fraction = {train_fraction}\n"
+    );
+    toml::from_str(&text).unwrap()
+}
+
+/// `train_fraction = 0.34` of 3 healthy records trained the standardisation on one record
+/// (the split keeps `max(1, round(0.66·3)) = 2` for test); the run finished with the healthy
+/// test blocks all at −0.77σ (spread 0.0004σ) and CT2 at −0.72σ, undetected: a silent wrong
+/// answer. The rule the check states ("2 to train a standardisation") now holds for any
+/// fraction.
+#[test]
+fn a_train_fraction_that_leaves_one_training_record_is_refused() {
+    for (healthy, tf) in [(3, 0.34), (3, 0.5), (4, 0.3), (10, 0.1)] {
+        let err = campaign(healthy, tf)
+            .resolve_with("tf.toml", None)
+            .err()
+            .unwrap_or_else(|| panic!("healthy {healthy}, train_fraction {tf} was accepted"))
+            .to_string();
+        assert!(
+            err.contains("campaign.train_fraction") && err.contains("leaves 1 healthy record"),
+            "{err}"
+        );
+    }
+    // Splits that leave two or more training records still resolve.
+    for (healthy, tf) in [(3, 0.9), (3, 0.99), (4, 0.5), (10, 0.2), (40, 0.9)] {
+        let r = campaign(healthy, tf).resolve_with("tf.toml", None);
+        assert!(r.is_ok(), "healthy {healthy}, tf {tf}: {:?}", r.err());
+    }
+}
+
+/// The plan's arithmetic is the split's: the sizes it checks are the sizes `split_groups`
+/// makes.
+#[test]
+fn planned_split_sizes_are_the_split_s() {
+    for g in 2..12usize {
+        for f in [0.05, 0.1, 0.34, 0.5, 0.66, 0.9, 0.99] {
+            let groups: Vec<String> = (0..g).map(|i| format!("r{i}")).collect();
+            let s = health_indicator::eval::split_groups(&groups, f, 7).unwrap();
+            assert_eq!(
+                health_indicator::eval::group_split_sizes(g, f),
+                (s.train.len(), s.test.len()),
+                "{g} groups, test fraction {f}"
+            );
+        }
+    }
+}
