@@ -282,3 +282,57 @@ fn rig_warnings_reach_fit_and_score() {
     assert_eq!(code, 0, "{v}");
     assert!(has(&v), "{v}");
 }
+
+/// A healthy clip too short for the output shaft (36 input revolutions are 7.2 output
+/// revolutions: one block of 4) failed with `fitting the healthy references: fitting: 1
+/// records, need at least 3`, naming no shaft, gear, reference, file or option. The error now
+/// names each, with the option that gives more blocks; and the option does.
+#[test]
+fn too_few_blocks_to_fit_names_shaft_gear_reference_file_and_option() {
+    let dir = tmp("few-blocks");
+    let model = dir.join("m.json");
+    let model_s = model.display().to_string();
+    let healthy = clip("helical1_30hz_High_1");
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--healthy",
+        &healthy,
+        "--out",
+        &model_s,
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let err = v["error"].as_str().unwrap();
+    for want in [
+        "--revs-per-block",
+        "shaft output",
+        "gear 40",
+        "traditional HI",
+        "reference `default`",
+        "1 block(s) (helical1_30hz_High_1_clip.zip: 1)",
+        "need at least 3",
+        "one block per 4 revolutions",
+    ] {
+        assert!(err.contains(want), "{want:?} not in {err}");
+    }
+    assert!(!model.exists());
+    // what the message suggests works: one revolution per block gives 7 blocks
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--healthy",
+        &healthy,
+        "--revs-per-block",
+        "1",
+        "--out",
+        &model_s,
+    ]);
+    assert_eq!(code, 0, "{v}");
+    assert!(model.exists());
+}

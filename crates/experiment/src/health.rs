@@ -435,7 +435,25 @@ pub fn fit_analysed(
             ),
         });
     }
-    let mut set = fit_set(&files, calibration).ctx(|| "fitting the healthy references".into())?;
+    let mut set = match fit_set(&files, calibration) {
+        Ok(set) => set,
+        Err(e) => {
+            let too_few = matches!(&e, health_indicator::Error::Fitting { source, .. }
+                if matches!(**source, health_indicator::Error::TooFewRecords { .. }));
+            if !too_few {
+                return Err(Error::from(e).context("fitting the healthy references"));
+            }
+            // Too few blocks: say which knobs give more (the CLI spells the key as its option).
+            return Err(Error::Input {
+                key: "revs_per_block".into(),
+                message: format!(
+                    "fitting the healthy references: {e}; each file gives one block per \
+                     {revs_per_block} revolutions of the shaft: give longer or more healthy \
+                     files per reference, fewer revolutions per block, or fit other shafts only"
+                ),
+            });
+        }
+    };
     let mut setups = BTreeMap::new();
     let mut baselines = BTreeMap::new();
     for (si, (shaft, sb0)) in analysed

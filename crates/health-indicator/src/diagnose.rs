@@ -173,7 +173,17 @@ pub fn fit_set(files: &[FileRecords], block: CalibrationMethod) -> Result<ModelS
                         "own" | "images",
                         Err(Error::ZeroVariance { .. } | Error::TooFewRecords { .. }),
                     ) => {}
-                    (_, Err(e)) => return Err(e),
+                    (_, Err(e)) => {
+                        return Err(Error::Fitting {
+                            context: format!(
+                                "shaft {}, gear {teeth}, {} HI, {}",
+                                sr0.shaft,
+                                hi.name(),
+                                describe_refs(&refs)
+                            ),
+                            source: Box::new(e),
+                        });
+                    }
                 }
             }
         }
@@ -201,6 +211,34 @@ pub fn fit_set(files: &[FileRecords], block: CalibrationMethod) -> Result<ModelS
         }
     }
     Ok(ModelSet::from_models(models))
+}
+
+/// Each reference of a failed fit: its label and speed, and how many blocks each of its files
+/// gave (`reference `High` at 30.00 rev/s: 1 block (a.zip: 1)`).
+fn describe_refs(refs: &[RefRecords]) -> String {
+    refs.iter()
+        .map(|r| {
+            let mut per_file: Vec<(&str, usize)> = Vec::new();
+            for f in &r.files {
+                match per_file.iter_mut().find(|(n, _)| *n == f.as_str()) {
+                    Some((_, k)) => *k += 1,
+                    None => per_file.push((f.as_str(), 1)),
+                }
+            }
+            let files = per_file
+                .iter()
+                .map(|(n, k)| format!("{n}: {k}"))
+                .collect::<Vec<_>>()
+                .join(", ");
+            format!(
+                "reference `{}` at {:.2} rev/s: {} block(s) ({files})",
+                r.condition.label,
+                r.condition.speed_hz,
+                r.records.len()
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 fn fit_refs(

@@ -125,6 +125,14 @@ pub enum Error {
         /// The labels the model knows, comma separated.
         known: String,
     },
+    /// Fitting one model of a set failed: which shaft, gear, HI and references, then why.
+    #[error("{context}: {source}")]
+    Fitting {
+        /// Shaft, gear, HI and each reference with its files and block counts.
+        context: String,
+        /// The failure.
+        source: Box<Error>,
+    },
     /// No model in a set matches the requested gear or HI.
     #[error("no model for {0}")]
     NoModel(String),
