@@ -336,3 +336,87 @@ fn too_few_blocks_to_fit_names_shaft_gear_reference_file_and_option() {
     assert_eq!(code, 0, "{v}");
     assert!(model.exists());
 }
+
+/// `evaluate` without a manifest pools every healthy file into one reference. Healthy files
+/// at 30 and 50 Hz ran to the end, exit 0 and no warning: the split trained on one file and
+/// tested the other, so the healthy test file stood at 15σ on the traditional HI (every block
+/// a false alarm) and the chipped gear at −0.6σ on the sensitive HI. Mixed speeds are now
+/// refused naming `--healthy`, each file and its speed; a labelled file at another speed than
+/// the healthy ones is warned about (stderr and `warnings`).
+#[test]
+fn evaluate_refuses_healthy_files_of_mixed_speeds_and_warns_of_state_speeds() {
+    let dir = tmp("mixed-speeds");
+    let out = dir.join("ev").display().to_string();
+    let state = format!(
+        "chipped={},{}",
+        clip("helical2_30hz_High_1"),
+        clip("helical2_50hz_High_1")
+    );
+    let (code, v, _) = gearlab(&[
+        "evaluate",
+        "--rig",
+        &rig(),
+        "--shaft",
+        "idler",
+        "--gear",
+        "24",
+        "--channel",
+        "input_side",
+        "--healthy",
+        &clip("helical1_30hz_High_1"),
+        &clip("helical1_50hz_High_1"),
+        "--state",
+        &state,
+        "--out",
+        &out,
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let err = v["error"].as_str().unwrap();
+    for want in [
+        "--healthy: the healthy files run at 2 speeds of shaft idler",
+        "helical1_30hz_High_1_clip.zip (9.9",
+        "helical1_50hz_High_1_clip.zip (16.6",
+        "manifest",
+    ] {
+        assert!(err.contains(want), "{want:?} not in {err}");
+    }
+    // one healthy speed: runs, and the 50 Hz chipped file is warned about (not the 30 Hz one)
+    let (code, v, stderr) = gearlab(&[
+        "evaluate",
+        "--rig",
+        &rig(),
+        "--shaft",
+        "idler",
+        "--gear",
+        "24",
+        "--channel",
+        "input_side",
+        "--healthy",
+        &clip("helical1_30hz_High_1"),
+        "--state",
+        &state,
+        "--split",
+        "records",
+        "--revs-per-block",
+        "1",
+        "--out",
+        &out,
+    ]);
+    assert_eq!(code, 0, "{v}");
+    let warnings: Vec<&str> = v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(
+        warnings[0]
+            .starts_with("state chipped: helical2_50hz_High_1_clip.zip: shaft idler runs at 16.6"),
+        "{warnings:?}"
+    );
+    assert!(
+        stderr.contains("warning: state chipped: helical2_50hz"),
+        "{stderr}"
+    );
+}

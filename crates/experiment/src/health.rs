@@ -1025,6 +1025,66 @@ pub fn check_distinct(files: &[PathBuf], key: &str) -> Result<()> {
     Ok(())
 }
 
+/// Refuses healthy files that run at more than one speed (speed groups of
+/// [`health_indicator::condition::speed_groups`], a gap above 10 %) when they are pooled into
+/// one healthy reference, as a block-level evaluation without a manifest does: a reference of
+/// mixed speeds makes a healthy file at either speed look faulty and a faulty one healthy.
+/// `shaft` names the shaft whose speeds are compared.
+pub fn check_one_speed(healthy: &[ShaftBlocks], shaft: &str) -> Result<()> {
+    let speeds: Vec<f64> = healthy.iter().map(|sb| sb.speed_hz).collect();
+    let groups = health_indicator::condition::speed_groups(&speeds);
+    let n = groups.iter().copied().max().map_or(0, |m| m + 1);
+    if n < 2 {
+        return Ok(());
+    }
+    let listed = (0..n)
+        .map(|g| {
+            let files: Vec<String> = healthy
+                .iter()
+                .zip(&groups)
+                .filter(|(_, k)| **k == g)
+                .map(|(sb, _)| format!("{} ({:.3} Hz)", sb.file, sb.speed_hz))
+                .collect();
+            files.join(", ")
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    Err(Error::Input {
+        key: "healthy".into(),
+        message: format!(
+            "the healthy files run at {n} speeds of shaft {shaft} ({listed}): one healthy \
+             reference of mixed speeds makes a healthy file look faulty and a faulty one \
+             healthy; evaluate one speed at a time, or give a manifest (one reference per \
+             condition and speed)"
+        ),
+    })
+}
+
+/// Warnings for labelled files whose shaft speed lies outside the healthy files' speeds
+/// (± [`SPEED_MARGIN`]): their σ compare against a reference made at another speed.
+pub fn state_speed_warnings(
+    healthy: &[ShaftBlocks],
+    states: &[(String, Vec<ShaftBlocks>)],
+    shaft: &str,
+) -> Vec<String> {
+    let lo = healthy
+        .iter()
+        .map(|s| s.speed_hz)
+        .fold(f64::INFINITY, f64::min);
+    let hi = healthy.iter().map(|s| s.speed_hz).fold(0.0, f64::max);
+    if !(lo.is_finite() && hi > 0.0) {
+        return Vec::new();
+    }
+    states
+        .iter()
+        .flat_map(|(name, v)| {
+            v.iter().filter_map(move |sb| {
+                speed_warning(sb, shaft, Some([lo, hi])).map(|w| format!("state {name}: {w}"))
+            })
+        })
+        .collect()
+}
+
 /// Refuses labelled states that repeat a name, and files given in two roles (healthy and a
 /// state, or two states): a record cannot be both. `states`: (name, files) as given.
 pub fn check_states(healthy: &[PathBuf], states: &[(String, Vec<PathBuf>)]) -> Result<()> {

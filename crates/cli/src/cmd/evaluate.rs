@@ -230,6 +230,10 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             .collect::<anyhow::Result<_>>()?;
         state_sb.push((name.clone(), v));
     }
+    // one pooled reference: every healthy file at one speed (a manifest separates speeds)
+    gear_experiment::health::check_one_speed(&healthy_sb, &shaft)
+        .map_err(crate::cmd::fit::flag_error)?;
+    let warnings = gear_experiment::health::state_speed_warnings(&healthy_sb, &state_sb, &shaft);
     let top = healthy_sb
         .iter()
         .chain(state_sb.iter().flat_map(|(_, v)| v))
@@ -404,7 +408,8 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             "summary": summary,
         }),
         text,
-    ))
+    )
+    .with_warnings(warnings))
 }
 
 /// The evaluated shaft (`--shaft`, else the rig's default) and the tooth counts of its gears.
