@@ -1360,3 +1360,40 @@ fn faults_lists_every_damaged_tooth_of_a_state() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// `--out` naming an existing file failed with `creating afile: File exists (os error 17)`,
+/// which does not say that a folder was expected (the check meant to say so came after the
+/// failing `create_dir_all`). Every command writing below `--out` now says it, before any
+/// work, and leaves the file as it was.
+#[test]
+fn an_out_that_is_an_existing_file_is_named_as_not_a_folder() {
+    let d = tmp("out-is-file");
+    let file = d.join("afile");
+    std::fs::write(&file, "keep me").unwrap();
+    let f = file.to_str().unwrap();
+    let rig = repo("configs/phm09-helical.toml");
+    let clip = repo("fixtures/phm09/helical1_30hz_High_1_clip.zip");
+    for args in [
+        vec!["--json", "experiment", "--out", f],
+        vec!["--json", "simulate", "--seconds", "0.3", "--out", f],
+        vec!["--json", "stiffness", "--out", f],
+        vec![
+            "--json",
+            "analyze",
+            "--rig",
+            rig.to_str().unwrap(),
+            clip.to_str().unwrap(),
+            "--out",
+            f,
+        ],
+    ] {
+        let r = run(&args);
+        let e = r.error(1);
+        assert!(
+            e.contains(f) && e.contains("exists and is not a folder"),
+            "{args:?}: {e}"
+        );
+        assert!(r.wall < Duration::from_secs(20), "{args:?}: {:?}", r.wall);
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
+}

@@ -35,12 +35,18 @@ impl OutDir {
                 reason: "the output folder is an empty path".into(),
             });
         }
+        // Checked first: `create_dir_all` on an existing file fails with the bare "File
+        // exists (os error 17)", which does not say that a folder was expected.
+        let not_a_folder = |root: PathBuf| Error::UnsafePath {
+            path: root,
+            reason: "exists and is not a folder: give a folder (absent or one of gearlab's)".into(),
+        };
+        if root.exists() && !root.is_dir() {
+            return Err(not_a_folder(root));
+        }
         std::fs::create_dir_all(&root).map_err(|e| Error::io("creating", &root, e))?;
         if !root.is_dir() {
-            return Err(Error::UnsafePath {
-                path: root,
-                reason: "exists and is not a folder".into(),
-            });
+            return Err(not_a_folder(root));
         }
         Ok(Self { root })
     }

@@ -380,3 +380,15 @@ fn a_plan_too_large_to_count_saturates_and_is_refused() {
         let _ = plan.case(0);
     }
 }
+
+/// An output folder that is an existing file is refused as such (was the bare `creating X:
+/// File exists (os error 17)` of `create_dir_all`), and the file is left as it was.
+#[test]
+fn an_output_folder_that_is_a_file_is_refused_as_not_a_folder() {
+    let d = sandbox("out-file");
+    let f = d.join("out");
+    std::fs::write(&f, "x").unwrap();
+    let e = OutDir::create(&f).err().unwrap().to_string();
+    assert!(e.contains("exists and is not a folder"), "{e}");
+    assert_eq!(std::fs::read_to_string(&f).unwrap(), "x");
+}
