@@ -467,3 +467,55 @@ fn ml_dataset_mode_keeps_records_and_writes_a_manifest_and_quoted_tables() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A user's campaign without `[overrides]` of noise or speed fluctuation (the embedded model has
+/// neither) simulated every healthy record identically (the records differ only by a seed
+/// that changes nothing), so the "test" records repeated the training records: an in-sample
+/// evaluation, reported without a word. The run and the dry run now warn, naming the keys
+/// that give records their own randomness; with either set, no warning.
+#[test]
+fn a_campaign_whose_records_are_all_identical_is_warned_about() {
+    let dir = tmp("identical");
+    let cfg = write(&dir, "quiet.toml", &tiny("", ""));
+    let (ok, v) = run(&["experiment", cfg.to_str().unwrap(), "--dry-run"]);
+    assert!(ok, "{v}");
+    let w = v["warnings"].as_array().unwrap();
+    assert_eq!(w.len(), 1, "{v}");
+    let w = w[0].as_str().unwrap();
+    for want in [
+        "variant base: every record of a state and speed is the same",
+        "simulation.snr_db",
+        "simulation.speed_fluctuation_percent",
+        "in-sample",
+    ] {
+        assert!(w.contains(want), "{want:?} not in {w}");
+    }
+    // what the warning says is so: the healthy records' features are identical
+    let out = dir.join("out");
+    let (ok, v) = run(&[
+        "experiment",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{v}");
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 1, "{v}");
+    let manifest = std::fs::read_to_string(out.join("manifest.csv")).unwrap();
+    let healthy: Vec<&str> = manifest
+        .lines()
+        .filter(|l| l.contains(",healthy,"))
+        .map(|l| l.splitn(9, ',').nth(8).unwrap()) // past case..sa_npy: the features
+        .collect();
+    assert_eq!(healthy.len(), 4);
+    assert!(healthy.windows(2).all(|p| p[0] == p[1]), "{healthy:?}");
+    // noise, or a speed fluctuation: each record its own, no warning
+    for extra in [
+        "\"simulation.snr_db\" = 20.0",
+        "\"simulation.speed_fluctuation_percent\" = 0.3",
+    ] {
+        let cfg = write(&dir, "noisy.toml", &tiny("", extra));
+        let (ok, v) = run(&["experiment", cfg.to_str().unwrap(), "--dry-run"]);
+        assert!(ok, "{v}");
+        assert_eq!(v["warnings"].as_array().unwrap().len(), 0, "{extra}: {v}");
+    }
+}

@@ -55,3 +55,21 @@ fn planned_split_sizes_are_the_split_s() {
         }
     }
 }
+
+/// A variant without per-record randomness is warned about (every record would be the same);
+/// a sweep where only some variants have noise warns about exactly those.
+#[test]
+fn variants_without_per_record_randomness_are_warned_about() {
+    let quiet = campaign(4, 0.75).resolve_with("q.toml", None).unwrap();
+    let w = quiet.warnings();
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].starts_with("variant base: every record"), "{w:?}");
+    let mut swept = campaign(4, 0.75);
+    swept.sweep.insert(
+        "simulation.speed_fluctuation_percent".into(),
+        vec![toml::Value::Float(0.0), toml::Value::Float(0.3)],
+    );
+    let w = swept.resolve_with("s.toml", None).unwrap().warnings();
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("speed_fluctuation_percent=0"), "{w:?}");
+}

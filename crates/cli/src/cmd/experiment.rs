@@ -71,6 +71,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     };
     let plan = Plan::new(&resolved);
     let shard_label = shard.label();
+    let warnings = resolved.warnings();
     if args.dry_run {
         let json = serde_json::json!({
             "config": resolved.origin,
@@ -89,9 +90,15 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             plan.len(),
             plan.shard_len(shard)
         );
-        return Ok(Report::new(json, text));
+        return Ok(Report::new(json, text).with_warnings(warnings));
     }
     let out = OutDir::create(&args.out)?;
+    // said before the run as well (a campaign can take hours); the report repeats them
+    if !ctx.json {
+        for w in &warnings {
+            eprintln!("warning: {w}");
+        }
+    }
     let progress = bar(ctx);
     let outcome = run::run(&resolved, &out, &RunOptions { shard }, &progress)?;
     if !ctx.json {
@@ -134,7 +141,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         );
         // A shard's partial result is a success when the missing cases belong to other shards.
         if shard.count > 1 {
-            return Ok(Report::new(json, text));
+            return Ok(Report::new(json, text).with_warnings(warnings));
         }
         anyhow::bail!("{text}");
     }
@@ -160,7 +167,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         outcome.wall_s,
         out.root().display()
     );
-    Ok(Report::new(json, text))
+    Ok(Report::new(json, text).with_warnings(warnings))
 }
 
 fn append_log(

@@ -173,6 +173,37 @@ pub struct Resolved {
     pub variants: Vec<Variant>,
 }
 
+impl Resolved {
+    /// Questionable but legal choices of the campaign, one message each. A variant without any
+    /// per-record randomness (no `simulation.snr_db`, no `simulation.speed_fluctuation_percent`,
+    /// no sensor noise on the analysed sensor channel) simulates every record of a state and
+    /// speed identically: the records differ only by a seed that changes nothing, so the healthy
+    /// test records repeat the training records and every σ is in-sample.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for v in &self.variants {
+            let sim = &v.model.simulation;
+            let sensor_noise = sim.transmission.enabled
+                && sim.transmission.noise_rms_g > 0.0
+                && self.config.campaign.channel == sim.transmission.sensor;
+            if sim.snr_db.is_none() && sim.speed_fluctuation_percent == 0.0 && !sensor_noise {
+                out.push(format!(
+                    "variant {}: every record of a state and speed is the same: the model has no \
+                     measurement noise (simulation.snr_db unset) and no speed fluctuation \
+                     (simulation.speed_fluctuation_percent = 0), so the {} healthy records per \
+                     speed differ only by a seed that changes nothing; the healthy test records \
+                     repeat the training records and every σ is in-sample. Set one in \
+                     [overrides] (the default campaign sets snr_db = 20 and \
+                     speed_fluctuation_percent = 0.3)",
+                    v.label(),
+                    self.config.campaign.healthy_records
+                ));
+            }
+        }
+        out
+    }
+}
+
 /// Keys of the model config that the campaign itself sets per case: sweeping or overriding
 /// them would be silently ignored, so they are refused with the campaign key to use instead.
 const CAMPAIGN_OWNED: [(&str, &str); 4] = [
