@@ -73,3 +73,49 @@ fn variants_without_per_record_randomness_are_warned_about() {
     assert_eq!(w.len(), 1, "{w:?}");
     assert!(w[0].contains("speed_fluctuation_percent=0"), "{w:?}");
 }
+
+/// A catalogue tooth that a variant's wheel does not have (a sweep of `gear.teeth_gear` down
+/// to 35 with gear tooth 40 damaged) passed the plan and the dry run; the run then created the
+/// output folder and failed on the model load without naming the variant. It is now a plan
+/// problem naming the variant and the state; without a sweep, the key alone.
+#[test]
+fn a_catalogue_tooth_missing_from_a_variant_s_wheel_is_a_plan_problem() {
+    let dir = std::env::temp_dir().join(format!("gearlab-plan-teeth-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("f.toml"),
+        "[[state]]\nname = \"healthy\"\n\n[[state]]\nname = \"T40\"\ntooth = 40\n\
+         damage = { kind = \"missing\" }\n",
+    )
+    .unwrap();
+    let mut c = campaign(4, 0.75);
+    c.campaign.states = None;
+    c.campaign.catalogue = Some("f.toml".into());
+    c.sweep.insert(
+        "gear.teeth_gear".into(),
+        vec![toml::Value::Integer(41), toml::Value::Integer(35)],
+    );
+    let e = c
+        .clone()
+        .resolve_with("teeth.toml", Some(&dir))
+        .err()
+        .expect("a variant without tooth 40 was accepted")
+        .to_string();
+    assert!(
+        e.contains("variant 1 (gear.teeth_gear=35): catalogue:")
+            && e.contains("tooth 40 does not exist on the gear (35 teeth)")
+            && !e.contains("variant 0"),
+        "{e}"
+    );
+    // no sweep: the base model's 35 teeth, the key without a variant prefix
+    c.sweep.clear();
+    let e = c
+        .resolve_with("teeth.toml", Some(&dir))
+        .err()
+        .expect("the base model without tooth 40 was accepted")
+        .to_string();
+    assert!(
+        e.contains("- catalogue: ") && !e.contains("variant 0 ()"),
+        "{e}"
+    );
+}

@@ -610,6 +610,15 @@ impl CampaignConfig {
                                 ));
                             }
                             ps.extend(model.problems(None));
+                            // The catalogue's teeth against this variant's wheels (a sweep of
+                            // `gear.teeth_gear` can drop a damaged tooth off the wheel); the
+                            // run's model load checks the same, but only after the folder
+                            // exists and the dry run has said yes.
+                            if let (Some(cat), Ok(pair)) = (&parsed, model.gear.check()) {
+                                if let Err(e) = cat.check_pair(&pair) {
+                                    ps.push(Problem::new("catalogue", e.to_string()));
+                                }
+                            }
                             let tr = &model.simulation.transmission;
                             if let Some(msg) = channel_problem(&c.channel, tr.enabled, &tr.sensor) {
                                 ps.push(Problem::new("campaign.channel", msg));
@@ -629,10 +638,15 @@ impl CampaignConfig {
                                 });
                             } else {
                                 for p in ps {
-                                    problems.push(Problem::new(
-                                        format!("variant {index} ({})", label_of(&assignments)),
-                                        p.to_string(),
-                                    ));
+                                    if assignments.is_empty() {
+                                        // no sweep: the key alone (was `variant 0 (): key`)
+                                        problems.push(p);
+                                    } else {
+                                        problems.push(Problem::new(
+                                            format!("variant {index} ({})", label_of(&assignments)),
+                                            p.to_string(),
+                                        ));
+                                    }
                                 }
                             }
                         }
