@@ -98,8 +98,7 @@ fn a_catalogue_tooth_missing_from_a_variant_s_wheel_is_a_plan_problem() {
     let e = c
         .clone()
         .resolve_with("teeth.toml", Some(&dir))
-        .err()
-        .expect("a variant without tooth 40 was accepted")
+        .expect_err("a variant without tooth 40 was accepted")
         .to_string();
     assert!(
         e.contains("variant 1 (gear.teeth_gear=35): catalogue:")
@@ -111,8 +110,7 @@ fn a_catalogue_tooth_missing_from_a_variant_s_wheel_is_a_plan_problem() {
     c.sweep.clear();
     let e = c
         .resolve_with("teeth.toml", Some(&dir))
-        .err()
-        .expect("the base model without tooth 40 was accepted")
+        .expect_err("the base model without tooth 40 was accepted")
         .to_string();
     assert!(
         e.contains("- catalogue: ") && !e.contains("variant 0 ()"),
