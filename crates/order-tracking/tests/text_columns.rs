@@ -116,3 +116,32 @@ gear_teeth = [12]
         "{e}"
     );
 }
+
+/// A vibration channel that is constant (a disconnected sensor: every sample 0) was analysed
+/// to an SA and spectrum of zeros with no word; the measurement's notes (printed as warnings
+/// by `analyze`, `fit`, `score`) now say so. A constant tachometer is its own error; a live
+/// channel gives no note.
+#[test]
+fn a_constant_vibration_channel_is_noted() {
+    let mut text = String::new();
+    for i in 0..4000 {
+        let tach = if i % 100 < 5 { 5.0 } else { 0.0 };
+        text.push_str(&format!("0 {} {tach}\n", (i as f64 * 0.3).sin()));
+    }
+    let p = tmp("dead.txt");
+    std::fs::write(&p, &text).unwrap();
+    let rig = Rig::from_toml_str(
+        Path::new("r.toml"),
+        "sample_rate_hz = 2000.0\n[channels]\ndead = 0\nlive = 1\ntach = 2\n[tach]\n\
+         channel = \"tach\"\npulses_per_rev = 1\nshaft = \"in\"\n[shafts.in]\n\
+         ratio_to_tach = 1.0\ngear_teeth = [12]\n",
+    )
+    .unwrap();
+    let m = read_measurement(&p, &rig).unwrap();
+    assert_eq!(m.notes.len(), 1, "{:?}", m.notes);
+    assert!(
+        m.notes[0].starts_with("channel 'dead' is constant (all 4000 samples are 0)"),
+        "{:?}",
+        m.notes
+    );
+}

@@ -288,7 +288,7 @@ pub fn table_to_measurement(path: &Path, table: Table, rig: &Rig) -> Result<Meas
             data,
         });
     }
-    let m = Measurement {
+    let mut m = Measurement {
         source: path.to_path_buf(),
         fs_hz,
         channels,
@@ -296,6 +296,24 @@ pub fn table_to_measurement(path: &Path, table: Table, rig: &Rig) -> Result<Meas
         notes,
     };
     m.validate()?;
+    // A constant vibration channel (a disconnected or muted sensor) analyses to an SA and a
+    // spectrum of zeros without any error: say so where the file is reported.
+    let constant: Vec<String> = m
+        .channels
+        .iter()
+        .filter(|c| c.name != rig.tach.channel && c.data.len() > 1)
+        .filter(|c| c.data.iter().all(|&v| v == c.data[0]))
+        .map(|c| {
+            format!(
+                "channel '{}' is constant (all {} samples are {}): a disconnected or muted \
+                 sensor? its synchronous average and spectrum are zero",
+                c.name,
+                c.data.len(),
+                c.data[0]
+            )
+        })
+        .collect();
+    m.notes.extend(constant);
     Ok(m)
 }
 
