@@ -138,16 +138,76 @@ pub struct ManifestNeeds {
     pub state: bool,
 }
 
+/// The fields of one CSV line (RFC 4180 quoting: `"a,b.zip"` is one field, `""` inside quotes
+/// is a quote, as spreadsheets and gearlab's own tables write them); whitespace around a field
+/// is trimmed. A quote left open is an error (a field spanning lines is not read).
+fn csv_fields(line: &str) -> std::result::Result<Vec<String>, String> {
+    let mut fields = Vec::new();
+    let mut chars = line.chars().peekable();
+    loop {
+        while chars.peek().is_some_and(|c| *c == ' ' || *c == '\t') {
+            chars.next();
+        }
+        let mut field = String::new();
+        if chars.peek() == Some(&'"') {
+            chars.next();
+            loop {
+                match chars.next() {
+                    None => return Err("a quoted field is not closed on its line".into()),
+                    Some('"') if chars.peek() == Some(&'"') => {
+                        chars.next();
+                        field.push('"');
+                    }
+                    Some('"') => break,
+                    Some(c) => field.push(c),
+                }
+            }
+            while chars.peek().is_some_and(|c| *c == ' ' || *c == '\t') {
+                chars.next();
+            }
+            match chars.next() {
+                None => {
+                    fields.push(field);
+                    return Ok(fields);
+                }
+                Some(',') => fields.push(field),
+                Some(c) => {
+                    return Err(format!(
+                        "{c:?} after the closing quote of field {}",
+                        fields.len() + 1
+                    ));
+                }
+            }
+        } else {
+            loop {
+                match chars.next() {
+                    None => {
+                        fields.push(field.trim().to_string());
+                        return Ok(fields);
+                    }
+                    Some(',') => break,
+                    Some(c) => field.push(c),
+                }
+            }
+            fields.push(field.trim().to_string());
+        }
+    }
+}
+
 /// Parses a manifest: CSV with a header naming the columns `path`, `condition` and optionally
 /// `state`, `split` (`train` / `test`) and `expect` ([`Expect`]), in any order; blank lines and lines starting with `#`
-/// are skipped; fields are trimmed; no quoting (a comma cannot sit inside a field). Every error
-/// names the line and the column; a path listed twice is refused.
+/// are skipped; fields are trimmed; a field may be quoted (`"a,b.zip"`, RFC 4180) and a leading
+/// byte-order mark is skipped. Every error names the line and the column; a path listed twice
+/// is refused.
 pub fn parse_manifest(text: &str, needs: ManifestNeeds) -> Result<Vec<ManifestRow>> {
     let err = |row: usize, column: &str, message: String| Error::Manifest {
         row,
         column: column.to_string(),
         message,
     };
+    // Spreadsheets save "CSV UTF-8" with a byte-order mark, which would glue itself to the
+    // first column's name (an invisible `\u{feff}path`).
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()
@@ -156,7 +216,7 @@ pub fn parse_manifest(text: &str, needs: ManifestNeeds) -> Result<Vec<ManifestRo
     let (hline, header) = lines
         .next()
         .ok_or_else(|| err(1, "header", "empty manifest".into()))?;
-    let cols: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
+    let cols: Vec<String> = csv_fields(header).map_err(|m| err(hline, "header", m))?;
     let find = |name: &str| cols.iter().position(|c| c == name);
     for (i, c) in cols.iter().enumerate() {
         if !["path", "condition", "state", "split", "expect"].contains(&c.as_str()) {
@@ -184,7 +244,7 @@ pub fn parse_manifest(text: &str, needs: ManifestNeeds) -> Result<Vec<ManifestRo
     let expect_col = find("expect");
     let mut rows: Vec<ManifestRow> = Vec::new();
     for (line, l) in lines {
-        let fields: Vec<&str> = l.split(',').map(str::trim).collect();
+        let fields: Vec<String> = csv_fields(l).map_err(|m| err(line, "row", m))?;
         if fields.len() != cols.len() {
             return Err(err(
                 line,
@@ -193,7 +253,7 @@ pub fn parse_manifest(text: &str, needs: ManifestNeeds) -> Result<Vec<ManifestRo
             ));
         }
         let get = |c: usize, name: &str| -> Result<String> {
-            let v = fields[c];
+            let v = fields[c].as_str();
             if v.is_empty() {
                 Err(err(line, name, "empty field".into()))
             } else {
