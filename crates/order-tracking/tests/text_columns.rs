@@ -145,3 +145,15 @@ fn a_constant_vibration_channel_is_noted() {
         m.notes
     );
 }
+
+/// A byte-order mark before the first row made its first field unparseable: a first data row
+/// was taken for a header and dropped, and a header's first name became `\u{feff}time`, which
+/// no rig name matches. The mark is skipped.
+#[test]
+fn a_byte_order_mark_is_skipped() {
+    let c = parse_table(Path::new("bom.csv"), "\u{feff}0.1,0.2\n0.3,0.4\n").unwrap();
+    assert_eq!(c, vec![vec![0.1, 0.3], vec![0.2, 0.4]]);
+    let (names, _) =
+        parse_table_named(Path::new("bomh.csv"), "\u{feff}time,acc\n0,1\n1,2\n").unwrap();
+    assert_eq!(names, vec!["time", "acc"]);
+}

@@ -107,6 +107,10 @@ pub fn parse_table(origin: &Path, text: &str) -> Result<Vec<Vec<f64>>> {
 /// delimited row (`1,,3`) is an error naming the line and the column: read as nothing, it
 /// would shift every later column onto the wrong channel.
 pub fn parse_table_named(origin: &Path, text: &str) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
+    // A byte-order mark ("CSV UTF-8" of a spreadsheet) would make the first row's first field
+    // unparseable: the first data row taken for a header and dropped, or a header's first name
+    // `\u{feff}time`.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut cols: Vec<Vec<f64>> = Vec::new();
     let mut seen_data = false;
     let mut header_allowed = true;
