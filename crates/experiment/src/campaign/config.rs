@@ -173,6 +173,37 @@ pub struct Resolved {
     pub variants: Vec<Variant>,
 }
 
+impl Resolved {
+    /// Questionable but legal choices of the campaign, one message each. A variant without any
+    /// per-record randomness (no `simulation.snr_db`, no `simulation.speed_fluctuation_percent`,
+    /// no sensor noise on the analysed sensor channel) simulates every record of a state and
+    /// speed identically: the records differ only by a seed that changes nothing, so the healthy
+    /// test records repeat the training records and every σ is in-sample.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for v in &self.variants {
+            let sim = &v.model.simulation;
+            let sensor_noise = sim.transmission.enabled
+                && sim.transmission.noise_rms_g > 0.0
+                && self.config.campaign.channel == sim.transmission.sensor;
+            if sim.snr_db.is_none() && sim.speed_fluctuation_percent == 0.0 && !sensor_noise {
+                out.push(format!(
+                    "variant {}: every record of a state and speed is the same: the model has no \
+                     measurement noise (simulation.snr_db unset) and no speed fluctuation \
+                     (simulation.speed_fluctuation_percent = 0), so the {} healthy records per \
+                     speed differ only by a seed that changes nothing; the healthy test records \
+                     repeat the training records and every σ is in-sample. Set one in \
+                     [overrides] (the default campaign sets snr_db = 20 and \
+                     speed_fluctuation_percent = 0.3)",
+                    v.label(),
+                    self.config.campaign.healthy_records
+                ));
+            }
+        }
+        out
+    }
+}
+
 /// Keys of the model config that the campaign itself sets per case: sweeping or overriding
 /// them would be silently ignored, so they are refused with the campaign key to use instead.
 const CAMPAIGN_OWNED: [(&str, &str); 4] = [
@@ -280,6 +311,24 @@ impl CampaignConfig {
                 "campaign.train_fraction",
                 "must lie strictly between 0 and 1",
             ));
+        } else if c.healthy_records >= 3 {
+            // The evaluation splits the healthy records exactly so (`split_groups`): a
+            // standardisation needs two training records, whatever the fraction says.
+            let (train, test) = health_indicator::eval::group_split_sizes(
+                c.healthy_records,
+                1.0 - c.train_fraction,
+            );
+            if train < 2 {
+                problems.push(Problem::new(
+                    "campaign.train_fraction",
+                    format!(
+                        "train_fraction = {} of healthy_records = {} leaves {train} healthy \
+                         record(s) to train on ({test} to test): the standardisation needs at \
+                         least 2; raise train_fraction or healthy_records",
+                        c.train_fraction, c.healthy_records
+                    ),
+                ));
+            }
         }
         let mut seen = Vec::new();
         for (i, d) in c.detectors.iter().enumerate() {
@@ -561,6 +610,15 @@ impl CampaignConfig {
                                 ));
                             }
                             ps.extend(model.problems(None));
+                            // The catalogue's teeth against this variant's wheels (a sweep of
+                            // `gear.teeth_gear` can drop a damaged tooth off the wheel); the
+                            // run's model load checks the same, but only after the folder
+                            // exists and the dry run has said yes.
+                            if let (Some(cat), Ok(pair)) = (&parsed, model.gear.check()) {
+                                if let Err(e) = cat.check_pair(&pair) {
+                                    ps.push(Problem::new("catalogue", e.to_string()));
+                                }
+                            }
                             let tr = &model.simulation.transmission;
                             if let Some(msg) = channel_problem(&c.channel, tr.enabled, &tr.sensor) {
                                 ps.push(Problem::new("campaign.channel", msg));
@@ -580,10 +638,15 @@ impl CampaignConfig {
                                 });
                             } else {
                                 for p in ps {
-                                    problems.push(Problem::new(
-                                        format!("variant {index} ({})", label_of(&assignments)),
-                                        p.to_string(),
-                                    ));
+                                    if assignments.is_empty() {
+                                        // no sweep: the key alone (was `variant 0 (): key`)
+                                        problems.push(p);
+                                    } else {
+                                        problems.push(Problem::new(
+                                            format!("variant {index} ({})", label_of(&assignments)),
+                                            p.to_string(),
+                                        ));
+                                    }
                                 }
                             }
                         }

@@ -288,7 +288,7 @@ pub fn table_to_measurement(path: &Path, table: Table, rig: &Rig) -> Result<Meas
             data,
         });
     }
-    let m = Measurement {
+    let mut m = Measurement {
         source: path.to_path_buf(),
         fs_hz,
         channels,
@@ -296,6 +296,24 @@ pub fn table_to_measurement(path: &Path, table: Table, rig: &Rig) -> Result<Meas
         notes,
     };
     m.validate()?;
+    // A constant vibration channel (a disconnected or muted sensor) analyses to an SA and a
+    // spectrum of zeros without any error: say so where the file is reported.
+    let constant: Vec<String> = m
+        .channels
+        .iter()
+        .filter(|c| c.name != rig.tach.channel && c.data.len() > 1)
+        .filter(|c| c.data.iter().all(|&v| v == c.data[0]))
+        .map(|c| {
+            format!(
+                "channel '{}' is constant (all {} samples are {}): a disconnected or muted \
+                 sensor? its synchronous average and spectrum are zero",
+                c.name,
+                c.data.len(),
+                c.data[0]
+            )
+        })
+        .collect();
+    m.notes.extend(constant);
     Ok(m)
 }
 
@@ -476,9 +494,21 @@ pub fn read_table_of(path: &Path, opts: &ReadOptions) -> Result<Option<Table>> {
     let ext = raw_ext.to_string_lossy().to_ascii_lowercase();
     let t = match ext.as_str() {
         "txt" | "csv" | "tsv" | "dat" | "asc" => {
-            Table::of_columns(text::read_table_limited(path, opts.max_input_bytes)?)
+            let (names, columns) = text::read_table_named_limited(path, opts.max_input_bytes)?;
+            Table {
+                columns,
+                names,
+                ..Table::default()
+            }
         }
-        "zip" => Table::of_columns(text::read_zip_table_limited(path, opts.max_input_bytes)?),
+        "zip" => {
+            let (names, columns) = text::read_zip_table_named_limited(path, opts.max_input_bytes)?;
+            Table {
+                columns,
+                names,
+                ..Table::default()
+            }
+        }
         "wav" => {
             let (cols, fs) = read_wav(path)?;
             Table {
