@@ -37,6 +37,35 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
+/// `gearlab evaluate` of the idler's 24-tooth gear on a manifest, 2 revolutions per block, with
+/// each of `channels` (none: the rig's default channel).
+fn evaluate_manifest(
+    rig: &Path,
+    manifest: &Path,
+    out: &Path,
+    channels: &[&str],
+) -> (bool, serde_json::Value) {
+    let mut args = vec![
+        "evaluate",
+        "--rig",
+        rig.to_str().unwrap(),
+        "--manifest",
+        manifest.to_str().unwrap(),
+        "--shaft",
+        "idler",
+        "--gear",
+        "24",
+        "--revs-per-block",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    for c in channels {
+        args.extend(["--channel", c]);
+    }
+    gearlab(&args)
+}
+
 fn fit(dir: &Path) -> PathBuf {
     let model = dir.join("model.json");
     let rig = root().join("configs/phm09-helical.toml");
@@ -636,25 +665,7 @@ fn evaluate_with_two_channels_adds_one_verdict_per_recording() {
     );
     let rig = root().join("configs/phm09-helical.toml");
     let out = dir.join("ev");
-    let (ok, v) = gearlab(&[
-        "evaluate",
-        "--rig",
-        rig.to_str().unwrap(),
-        "--manifest",
-        m.to_str().unwrap(),
-        "--shaft",
-        "idler",
-        "--gear",
-        "24",
-        "--revs-per-block",
-        "2",
-        "--channel",
-        "input_side",
-        "--channel",
-        "output_side",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (ok, v) = evaluate_manifest(&rig, &m, &out, &["input_side", "output_side"]);
     assert!(ok, "{v}");
     let s = &v["summary"];
     let rec = &s["recording"];
@@ -770,27 +781,7 @@ fn evaluate_keeps_every_channel_folder_below_out() {
         ),
     );
     let out = dir.join("a/out");
-    let run = |channels: &[&str]| {
-        let mut args = vec![
-            "evaluate",
-            "--rig",
-            rig.to_str().unwrap(),
-            "--manifest",
-            manifest.to_str().unwrap(),
-            "--shaft",
-            "idler",
-            "--gear",
-            "24",
-            "--revs-per-block",
-            "2",
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        for c in channels {
-            args.extend(["--channel", c]);
-        }
-        gearlab(&args)
-    };
+    let run = |channels: &[&str]| evaluate_manifest(&rig, &manifest, &out, channels);
     let (ok, v) = run(&["../escaped", "output_side"]);
     assert!(!ok, "{v}");
     let msg = v["error"].as_str().unwrap();
@@ -905,19 +896,12 @@ fn unknown_conditions_are_refused_before_any_file_is_read() {
             missing.display()
         ),
     );
-    let (ok, v) = gearlab(&[
-        "evaluate",
-        "--rig",
-        root().join("configs/phm09-helical.toml").to_str().unwrap(),
-        "--manifest",
-        labelled.to_str().unwrap(),
-        "--shaft",
-        "idler",
-        "--gear",
-        "24",
-        "--out",
-        dir.join("ev").to_str().unwrap(),
-    ]);
+    let (ok, v) = evaluate_manifest(
+        &root().join("configs/phm09-helical.toml"),
+        &labelled,
+        &dir.join("ev"),
+        &[],
+    );
     assert!(!ok, "{v}");
     let msg = v["error"].as_str().unwrap();
     assert!(

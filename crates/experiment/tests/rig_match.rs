@@ -9,38 +9,30 @@ use std::path::Path;
 use gear_experiment::health::check_same_gearbox;
 use order_tracking::Rig;
 
-/// The PHM09 gearbox (16/48, 24/40) with the tachometer on `tach` (its speed ratios relative
-/// to that shaft), sampled at `fs`, `teeth24` teeth on the idler pinion.
+/// The PHM09 rig (`configs/phm09-helical.toml`: 16/48, 24/40, tachometer on the input shaft).
+fn phm09() -> Rig {
+    Rig::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/phm09-helical.toml"))
+        .unwrap()
+}
+
+/// The PHM09 gearbox with the tachometer on `tach` (every speed ratio relative to that
+/// shaft), sampled at `fs`, `teeth24` teeth on the idler pinion and the idler turning at
+/// `idler_to_input` times the input.
 fn rig(tach: &str, fs: f64, teeth24: u32, idler_to_input: f64) -> Rig {
-    let input = match tach {
-        "input" => 1.0,
-        "output" => 5.0,
-        _ => unreachable!(),
-    };
-    let text = format!(
-        r#"
-sample_rate_hz = {fs}
-[channels]
-acc = 0
-tach = 1
-[tach]
-channel = "tach"
-pulses_per_rev = 1
-shaft = "{tach}"
-[shafts.input]
-ratio_to_tach = {input}
-gear_teeth = [16]
-[shafts.idler]
-ratio_to_tach = {}
-gear_teeth = [48, {teeth24}]
-[shafts.output]
-ratio_to_tach = {}
-gear_teeth = [40]
-"#,
-        input * idler_to_input,
-        input / 5.0
-    );
-    Rig::from_toml_str(Path::new("rig.toml"), &text).unwrap()
+    let mut r = phm09();
+    let input_to_tach = 1.0 / r.shafts[tach].ratio_to_tach;
+    r.tach.shaft = tach.to_string();
+    r.sample_rate_hz = Some(fs);
+    let output_to_input = r.shafts["output"].ratio_to_tach / r.shafts["input"].ratio_to_tach;
+    for (name, to_input) in [
+        ("input", 1.0),
+        ("idler", idler_to_input),
+        ("output", output_to_input),
+    ] {
+        r.shafts.get_mut(name).unwrap().ratio_to_tach = to_input * input_to_tach;
+    }
+    r.shafts.get_mut("idler").unwrap().gear_teeth = vec![48, teeth24];
+    r
 }
 
 fn shafts() -> Vec<String> {
