@@ -11,7 +11,7 @@ use order_tracking::Rig;
 
 /// The PHM09 rig (`configs/phm09-helical.toml`: 16/48, 24/40, tachometer on the input shaft).
 fn phm09() -> Rig {
-    Rig::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/phm09-helical.toml"))
+    Rig::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/phm09-helical.toml"))
         .unwrap()
 }
 
