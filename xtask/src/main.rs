@@ -1,7 +1,8 @@
 //! Project chores in the matklad `xtask` style: `cargo xtask <task>`.
 //!
 //! - `ci`: the whole gate, in order: `cargo fmt --check`, `cargo clippy --workspace
-//!   --all-targets -- -D warnings`, `cargo test --workspace`, the Python package (see
+//!   --all-targets -- -D warnings`, `cargo doc --no-deps --workspace` with rustdoc warnings
+//!   as errors (broken intra-doc links), `cargo test --workspace`, the Python package (see
 //!   [`python`]: virtualenv, `maturin develop`, clippy on the bindings, pytest), then the
 //!   regression suite (`regress`) once `fixtures/golden/` holds golden files. This is what
 //!   `.ci/run` runs and what the README names as the test command.
@@ -35,7 +36,7 @@ use std::process::{Command, ExitCode};
 const HELP: &str = "cargo xtask <task>
 
 tasks:
-  ci                   fmt --check, clippy -D warnings, tests, Python package, regress (the CI gate)
+  ci                   fmt --check, clippy -D warnings, rustdoc -D warnings, tests, Python package, regress (the CI gate)
   regress [--bless]    compare fixture metrics with fixtures/golden (--bless rewrites them)
   fixtures [--check]   regenerate fixtures/sim from fixed seeds (--check: compare only)
   fuzz [--seconds N]   run each cargo-fuzz target for N s (default 60); not part of ci
@@ -189,6 +190,12 @@ fn ci() -> Result<(), String> {
             "-D",
             "warnings",
         ]),
+    )?;
+    run(
+        "cargo doc (rustdoc warnings are errors)",
+        cargo()
+            .args(["doc", "--no-deps", "--workspace"])
+            .env("RUSTDOCFLAGS", "-D warnings"),
     )?;
     run("cargo test", cargo().args(["test", "--workspace"]))?;
     phm09_skips();

@@ -1,6 +1,6 @@
 //! The work of one simulated record, bounded before anything is allocated or integrated: the
 //! one rule shared by `simulate` ([`crate::Scenario::simulation`]) and campaigns
-//! ([`crate::campaign::CampaignConfig::resolve_with`]).
+//! ([`crate::campaign::config::CampaignConfig::resolve_with`]).
 //!
 //! - **samples** per channel, `(duration_s + transient_s) × sample_rate_hz`, at most
 //!   [`MAX_SAMPLES_PER_RECORD`], and at least [`MIN_SAMPLES_PER_RECORD`] recorded;

@@ -17,7 +17,7 @@
 //!   and tachometer against the Nyquist frequency), checked before any work starts;
 //! - **health models on measured files** ([`health`]): the analysis, fit and score of
 //!   `gearlab fit`/`score`/`evaluate` and of the Python `HealthModel`, one implementation;
-//! - the one module every write goes through ([`write`]): confined below the output folder,
+//! - the one module every write goes through ([`write`](mod@write)): confined below the output folder,
 //!   exclusive temporary file then rename, cleaned up on error.
 //!
 //! Errors are typed ([`Error`]); nothing here prints.

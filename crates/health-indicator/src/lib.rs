@@ -10,7 +10,7 @@
 //! ([`models`]), and evaluation: splits, detection rates, ROC AUC ([`eval`]). Operating
 //! conditions as data — manifests, speed groups, the reference a file is scored against —
 //! are in [`condition`]; the file-level calibration from held-out files in [`calibrate`]; alarms
-//! and the naming of the damaged gear in [`localise`]. It knows nothing
+//! and the naming of the damaged gear in [`localise`](mod@localise). It knows nothing
 //! about the physics model, and nothing about files: its input is a synchronous average
 //! (`&[f64]`, one revolution, `2^k` samples), the gear's teeth and a bandwidth.
 //!

@@ -1628,7 +1628,7 @@ impl TabulatedMesh {
     /// candidate closes only where d₀ + z d₁ exceeds its separation, so for deflections that
     /// stay below `reach_m` over the face the short list closes the same candidates. The tip
     /// corner tables bound how far beyond a corner the gap can still be below the reach
-    /// ([`CornerTable::reach_du`]), so the slices farther out are never visited.
+    /// (`CornerTable::reach_du`), so the slices farther out are never visited.
     pub fn off_path_contacts_below(
         &self,
         s: f64,

@@ -98,8 +98,8 @@ impl PhaseGrid {
         self.len() == 0
     }
 
-    /// The interval holding φ and the local coordinate x = 2 (φ − bp[i]) / width − 1 ∈ [−1, 1)
-    /// (φ outside [0, 1) is clamped into it). The centred coordinate keeps the monomial fit
+    /// The interval holding φ and the local coordinate x = 2 (φ − bp\[i\]) / width − 1 ∈ \[−1, 1)
+    /// (φ outside \[0, 1) is clamped into it). The centred coordinate keeps the monomial fit
     /// well conditioned.
     #[inline(always)]
     pub fn locate(&self, phi: f64) -> (usize, f64) {
