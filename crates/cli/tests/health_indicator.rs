@@ -786,7 +786,7 @@ fn evaluate_keeps_every_channel_folder_below_out() {
     assert!(!ok, "{v}");
     let msg = v["error"].as_str().unwrap();
     assert!(
-        msg.contains("--channel \"../escaped\"") && msg.contains("rename the channel"),
+        msg.contains("--channel: \"../escaped\"") && msg.contains("rename the channel"),
         "{msg}"
     );
     assert!(!dir.join("a/escaped").exists() && !dir.join("escaped").exists());

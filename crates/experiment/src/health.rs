@@ -1157,6 +1157,116 @@ pub fn recording_verdicts(
         .collect()
 }
 
+/// Rows, indicators and localisation of scored files, as `gearlab score --json` prints them
+/// (`results`, `indicators`, `localisation`, `warnings`, `false_alarm_rate`), and as text.
+pub fn score_report(
+    scored: &[Scored],
+    prov: &Provenance,
+    all_features: bool,
+) -> (serde_json::Value, String) {
+    let mut rows = Vec::new();
+    let mut indicators = Vec::new();
+    let mut localisation = Vec::new();
+    let mut warnings = Vec::new();
+    let mut text =
+        String::from("file                           block shaft    gear   trad σ    sens σ\n");
+    for s in scored {
+        let d = &s.diagnosis;
+        let file = s.input.path.display().to_string();
+        for r in score_rows(s, prov, all_features) {
+            rows.push(serde_json::json!({
+                "file": r.file, "block": r.block, "shaft": r.shaft, "gear": r.gear,
+                "teeth": r.teeth, "traditional_hi_sigma": r.traditional_hi_sigma,
+                "sensitive_hi_sigma": r.sensitive_hi_sigma, "own_hi_sigma": r.own_hi_sigma,
+                "calibration": r.calibration, "features": r.features,
+            }));
+            text.push_str(&format!(
+                "{:30} {:5} {:8} {:5} {:8.2}  {:8.2}\n",
+                s.records.file,
+                r.block,
+                r.shaft,
+                r.gear,
+                r.traditional_hi_sigma.unwrap_or(f64::NAN),
+                r.sensitive_hi_sigma.unwrap_or(f64::NAN)
+            ));
+        }
+        for sr in &s.records.shafts {
+            for (z, recs) in &sr.gears {
+                let find = |hi: &str| d.gear_indicator(&sr.shaft, *z, hi);
+                let gear = recs
+                    .first()
+                    .map(|r| r.gear.gear.clone())
+                    .unwrap_or_default();
+                let mut entry =
+                    serde_json::json!({"file": file, "shaft": sr.shaft, "gear": gear, "teeth": z});
+                for i in ["traditional", "sensitive", "own", "images"]
+                    .into_iter()
+                    .filter_map(find)
+                {
+                    entry[i.indicator.hi.as_str()] = serde_json::json!({
+                        "sigma": i.indicator.sigma, "calibration": i.calibration,
+                        "n_training_files": i.n_training_files,
+                        "reference_speed_hz": i.reference_speed_hz,
+                    });
+                }
+                indicators.push(entry);
+            }
+            if let Some(i) = d
+                .indicators
+                .iter()
+                .find(|i| i.indicator.shaft == sr.shaft && i.indicator.hi == "shaft_orders")
+            {
+                indicators.push(serde_json::json!({
+                    "file": file, "shaft": sr.shaft, "gear": "shaft_orders",
+                    "shaft_orders": {
+                        "sigma": i.indicator.sigma, "calibration": i.calibration,
+                        "n_training_files": i.n_training_files,
+                        "reference_speed_hz": i.reference_speed_hz,
+                    }
+                }));
+            }
+        }
+        let l = &d.localisation;
+        let mut lj = localisation_json(l, &s.input.label);
+        lj["file"] = serde_json::json!(file);
+        localisation.push(lj);
+        let named = match (&l.shaft, l.teeth) {
+            (Some(sh), Some(z)) => format!(" {sh}/{z}"),
+            _ => String::new(),
+        };
+        let also = if l.other_anomalies.is_empty() {
+            String::new()
+        } else {
+            let list: Vec<String> = l
+                .other_anomalies
+                .iter()
+                .map(|i| match i.teeth {
+                    Some(z) => format!("{}/{z} {} {:.1}σ", i.shaft, i.hi, i.sigma),
+                    None => format!("{} {} {:.1}σ", i.shaft, i.hi, i.sigma),
+                })
+                .collect();
+            format!("; other anomalies: {}", list.join(", "))
+        };
+        text.push_str(&format!(
+            "{}: alarm {} kind {}{named} (largest {:.2}σ; gear evidence {}; other {:.2}σ{also})\n",
+            s.records.file,
+            l.alarm,
+            l.kind.name(),
+            l.sigma,
+            l.gear_sigma.map_or("-".into(), |g| format!("{g:.2}σ")),
+            l.other_sigma
+        ));
+        warnings.extend(s.warnings());
+    }
+    (
+        serde_json::json!({
+            "results": rows, "indicators": indicators, "localisation": localisation,
+            "warnings": warnings, "false_alarm_rate": health_indicator::FALSE_ALARM_RATE,
+        }),
+        text,
+    )
+}
+
 /// The JSON of one localisation, as `gearlab score --json` prints it in `localisation`.
 pub fn localisation_json(l: &health_indicator::Localisation, condition: &str) -> serde_json::Value {
     serde_json::json!({

@@ -37,6 +37,7 @@ pub mod bridge;
 pub mod campaign;
 pub mod config;
 pub mod error;
+pub mod file_eval;
 pub mod hash;
 pub mod health;
 pub mod scenario;

@@ -20,29 +20,28 @@
 //! the gear-evidence AUC of the files expected to be gear faults against those expected
 //! `other`. Writes `evaluation.json` and `files.csv`.
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, anyhow, bail};
 use health_indicator::eval::{
     FileOutcome, SplitIndices, evaluate_split, group_folds, split_groups, split_records, summarise,
-    summarise_files,
 };
 use health_indicator::{
-    Expect, FeatureParams, Features, HealthIndicator, ManifestNeeds, Role, SensitiveHi,
-    StateSummary, TraditionalHi,
+    FeatureParams, Features, HealthIndicator, SensitiveHi, StateSummary, TraditionalHi,
 };
 use serde_json::json;
 
 use crate::cmd::Ctx;
 use crate::cmd::fit::{
-    Calibration, Input, ShaftBlocks, analyse_file, block_features, channel_of, file_name,
-    fit_analysed, gear_ref, load_rig, manifest_inputs, shaft_blocks,
+    Calibration, ShaftBlocks, block_features, file_name, gear_ref, load_rig, shaft_blocks,
 };
-use crate::cmd::score::{localisation_json, recording_json, report, score_file};
 use crate::output::{Report, plot_in};
 use crate::plot::{Panel, Series, draw};
 use gear_experiment::OutDir;
+use gear_experiment::file_eval::{
+    ChannelEvaluation, ManifestEvalOptions, ManifestPlan, evaluate_channel, evaluate_recordings,
+    plan_manifest,
+};
 
 /// How healthy blocks are split.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -426,215 +425,103 @@ fn shaft_and_teeth(args: &Args, rig: &order_tracking::Rig) -> anyhow::Result<(St
     Ok((shaft, teeth))
 }
 
-/// One channel's file-level evaluation.
-struct ChannelRun {
-    channel: String,
-    /// The summary (`evaluation.json`).
-    summary: serde_json::Value,
-    text: String,
-    outcomes: Vec<FileOutcome>,
-    scored: Vec<crate::cmd::score::Scored>,
-    csv_path: PathBuf,
-    json_path: PathBuf,
-}
-
-/// The file-level, condition-aware evaluation from a manifest: each `--channel` on its own
-/// (written to `--out` with one channel, to `--out/CHANNEL/` with several) and, with several,
-/// one verdict per recording from all of them (`--out/evaluation.json`, `recording`).
+/// The file-level, condition-aware evaluation from a manifest (`gear_experiment::file_eval`):
+/// each `--channel` on its own (written to `--out` with one channel, to `--out/CHANNEL/` with
+/// several) and, with several, one verdict per recording from all of them
+/// (`--out/evaluation.json`, `recording`).
 fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Report> {
     crate::plot::check_format(&args.format)?;
     let rig = load_rig(&args.rig)?;
-    let (shaft, teeth_on_shaft) = shaft_and_teeth(args, &rig)?;
     let gear = match args.gear.as_slice() {
-        [] => teeth_on_shaft.first().copied().unwrap_or(0),
-        [z] if teeth_on_shaft.contains(z) => *z,
-        [z] => bail!("shaft {shaft} carries gears {teeth_on_shaft:?}, not {z} teeth"),
+        [] => None,
+        [z] => Some(*z),
         _ => bail!("the manifest evaluation takes one --gear"),
     };
-    if args.revs_per_block == 0 {
-        bail!("--revs-per-block must be at least 1");
-    }
-    let channels: Vec<String> = if args.channel.is_empty() {
-        vec![channel_of(&rig, None)?]
-    } else {
-        let mut v: Vec<String> = Vec::new();
-        for c in &args.channel {
-            if v.contains(c) {
-                bail!("--channel {c} given twice");
-            }
-            v.push(channel_of(&rig, Some(c))?);
-        }
-        // several channels: each is written to its own folder `--out/CHANNEL/`
-        if v.len() > 1 {
-            for c in &v {
-                if let Some(why) = gear_experiment::write::unsafe_name_reason(c) {
-                    bail!(
-                        "--channel {c:?}: the channel's name cannot name its folder below --out \
-                         ({why}); rename the channel in the rig"
-                    );
-                }
-            }
-        }
-        v
+    let o = ManifestEvalOptions {
+        shaft: args.shaft.clone(),
+        gear,
+        channels: args.channel.clone(),
+        hi: args.hi.clone(),
+        revs_per_block: args.revs_per_block,
+        bandwidth_orders: args.bandwidth_orders,
+        calibration: args.calibration.into(),
+        test_fraction: args.test_fraction,
+        seed: args.seed,
     };
-    let inputs = manifest_inputs(manifest, ManifestNeeds { state: true })?;
+    let plan = plan_manifest(&rig, manifest, &o).map_err(with_options)?;
     let out = OutDir::create(&args.out)?;
-    if channels.len() == 1 {
-        let run = run_channel(args, &rig, manifest, &inputs, &channels[0], &out, gear, ctx)?;
+    let mut runs = Vec::new();
+    let mut text = String::new();
+    let mut paths = Vec::new();
+    for c in &plan.channels {
+        let run = evaluate_channel(&rig, &args.rig, manifest, &plan, c, &o, |i| {
+            if !ctx.json {
+                eprintln!("evaluate: {} ({})", i.path.display(), i.label);
+            }
+        })?;
+        let dir = if plan.channels.len() == 1 {
+            out.clone()
+        } else {
+            out.sub(c)?
+        };
+        let csv_path = dir.write("files.csv", run.files_csv.as_bytes())?;
+        let json_path = dir.write_json("evaluation.json", &run.summary)?;
+        let plot_path = plot_in(&dir, &format!("diagnosis.{}", args.format))?;
+        diagnosis_plot(
+            &plot_path,
+            &format!("{}/{}, {c}", plan.shaft, plan.gear),
+            (plan.shaft.as_str(), plan.gear),
+            &run.outcomes,
+            &run.thresholds,
+        )?;
+        for w in &run.warnings {
+            if !ctx.json {
+                eprintln!("evaluate: warning: {w}");
+            }
+        }
+        text.push_str(&channel_text(&rig, &plan, &o, &run));
+        text.push_str(&format!(
+            "wrote {}, {}, {}\n",
+            csv_path.display(),
+            json_path.display(),
+            plot_path.display()
+        ));
+        paths = vec![csv_path, json_path];
+        runs.push(run);
+    }
+    if let [run] = runs.as_slice() {
         return Ok(Report::new(
             json!({
-                "csv": run.csv_path.display().to_string(),
-                "json": run.json_path.display().to_string(),
+                "csv": paths[0].display().to_string(),
+                "json": paths[1].display().to_string(),
                 "summary": run.summary,
             }),
-            run.text,
+            text,
         ));
     }
-    let mut runs = Vec::new();
-    for c in &channels {
-        runs.push(run_channel(
-            args,
-            &rig,
-            manifest,
-            &inputs,
-            c,
-            &out.sub(c)?,
-            gear,
-            ctx,
-        )?);
-    }
-    recording_report(args, &rig, manifest, &shaft, gear, &runs, &out)
-}
-
-/// The per-recording verdicts of several channels' runs (the same test files in the same
-/// order): `diagnose_recording` per file, summarised like a channel (the evaluated HI's
-/// blocks of every channel pooled for the AUC, the largest file σ over the channels for the
-/// median σ).
-fn recording_report(
-    args: &Args,
-    rig: &order_tracking::Rig,
-    manifest: &Path,
-    shaft: &str,
-    gear: u32,
-    runs: &[ChannelRun],
-    out: &OutDir,
-) -> anyhow::Result<Report> {
-    let first = runs
-        .first()
-        .ok_or_else(|| anyhow!("no channel evaluated"))?;
-    let mut outcomes = Vec::new();
-    let mut files_json = Vec::new();
-    let mut csv = String::from(
-        "file,state,condition,file_sigma,alarm,threshold,kind,shaft,teeth,largest_sigma,deciding_channel,evidence_ratio,expect,expect_ok\n",
-    );
-    let mut thresholds: Vec<f64> = Vec::new();
-    for (k, o0) in first.outcomes.iter().enumerate() {
-        let mut per = Vec::new();
-        for r in runs {
-            let o = r
-                .outcomes
-                .get(k)
-                .filter(|o| o.file == o0.file)
-                .ok_or_else(|| anyhow!("channel {}: test files differ", r.channel))?;
-            let sc = r
-                .scored
-                .get(k)
-                .ok_or_else(|| anyhow!("channel {}: test files differ", r.channel))?;
-            per.push((r.channel.clone(), o, &sc.diagnosis));
-        }
-        let diag: Vec<(String, &health_indicator::FileDiagnosis)> =
-            per.iter().map(|(c, _, d)| (c.clone(), *d)).collect();
-        let rec = health_indicator::diagnose_recording(&o0.file, &diag)?;
-        let t = rec.verdict.threshold;
-        push_threshold(&mut thresholds, t);
-        let outcome = FileOutcome {
-            file: o0.file.clone(),
-            state: o0.state.clone(),
-            condition: o0.condition.clone(),
-            reference_speed_hz: o0.reference_speed_hz,
-            block_sigmas: per
-                .iter()
-                .flat_map(|(_, o, _)| o.block_sigmas.iter().copied())
-                .collect(),
-            file_sigma: per
-                .iter()
-                .map(|(_, o, _)| o.file_sigma)
-                .fold(f64::NEG_INFINITY, f64::max),
-            localisation: rec.verdict.clone(),
-            expect: o0.expect.clone(),
-        };
-        let l = &rec.verdict;
-        let ok = outcome.expect.as_ref().map(|e| e.matches(l));
-        csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{}\n",
-            outcome.file,
-            outcome.state,
-            outcome.condition,
-            outcome.file_sigma,
-            verdict_cells(l),
-            rec.channel.clone().unwrap_or_default(),
-            l.evidence_ratio,
-            outcome
-                .expect
-                .as_ref()
-                .map(Expect::text)
-                .unwrap_or_default(),
-            ok.map(|b| b.to_string()).unwrap_or_default()
-        ));
-        let mut j = recording_json(&rec, &outcome.condition);
-        j["file"] = json!(outcome.file);
-        j["state"] = json!(outcome.state);
-        j["file_sigma"] = json!(outcome.file_sigma);
-        j["expect"] = json!(outcome.expect.as_ref().map(Expect::text));
-        j["expect_ok"] = json!(ok);
-        files_json.push(j);
-        outcomes.push(outcome);
-    }
-    let ev = summarise_files(&outcomes)?;
-    let csv_path = out.write("recordings.csv", csv.as_bytes())?;
-    let recording = json!({
-        "channels": runs.iter().map(|r| r.channel.clone()).collect::<Vec<_>>(),
-        "coexisting_weight": health_indicator::RECORDING_COEXISTING_WEIGHT,
-        "alarm_thresholds": thresholds,
-        "states": ev.states, "cells": ev.cells, "gear_evidence_auc": ev.gear_evidence_auc,
-        "files": files_json,
-    });
-    let mut per_channel = serde_json::Map::new();
-    for r in runs {
-        per_channel.insert(r.channel.clone(), r.summary.clone());
-    }
-    let summary = json!({
-        "rig": rig.name, "shaft": shaft, "teeth": gear, "hi": args.hi,
-        "manifest": manifest.display().to_string(), "revs_per_block": args.revs_per_block,
-        "false_alarm_rate": health_indicator::FALSE_ALARM_RATE,
-        "channels": per_channel, "recording": recording,
-    });
-    let json_path = out.write_json("evaluation.json", &summary)?;
-    let plot_path = plot_in(out, &format!("diagnosis.{}", args.format))?;
+    let rec = evaluate_recordings(&rig, manifest, &plan, &o, &runs)?;
+    let csv_path = out.write("recordings.csv", rec.csv.as_bytes())?;
+    let json_path = out.write_json("evaluation.json", &rec.summary)?;
+    let plot_path = plot_in(&out, &format!("diagnosis.{}", args.format))?;
     diagnosis_plot(
         &plot_path,
         &format!(
-            "{shaft}/{gear}, per recording ({})",
-            runs.iter()
-                .map(|r| r.channel.as_str())
-                .collect::<Vec<_>>()
-                .join(" + ")
+            "{}/{}, per recording ({})",
+            plan.shaft,
+            plan.gear,
+            plan.channels.join(" + ")
         ),
-        (shaft, gear),
-        &outcomes,
-        &thresholds,
+        (plan.shaft.as_str(), plan.gear),
+        &rec.outcomes,
+        &rec.thresholds,
     )?;
-    let mut text = String::new();
-    for r in runs {
-        text.push_str(&r.text);
-    }
     text.push_str(&format!(
         "per recording ({} channels, one verdict per file; gear named where one sensor sees its own orders dominate, β = {})\n\
          state            files    AUC  median σ  alarms  localisation\n",
         runs.len(),
         health_indicator::RECORDING_COEXISTING_WEIGHT
     ));
-    for s in &ev.states {
+    for s in &rec.evaluation.states {
         text.push_str(&format!(
             "{:16} {:5} {:>6} {:9.2} {:7.2} {:>13}\n",
             s.state,
@@ -646,14 +533,14 @@ fn recording_report(
                 .map_or("-".into(), |a| format!("{a:.2}")),
         ));
     }
-    if let Some(a) = ev.gear_evidence_auc {
+    if let Some(a) = rec.evaluation.gear_evidence_auc {
         text.push_str(&format!(
             "gear evidence AUC per recording (expect gear vs expect other): {a:.3}\n"
         ));
     }
     text.push_str(&format!(
         "recording alarm threshold {} σ (one channel's bound; an indicator must exceed it on every channel)\nwrote {}, {}, {}\n",
-        fmt_thresholds(&thresholds),
+        fmt_thresholds(&rec.thresholds),
         csv_path.display(),
         json_path.display(),
         plot_path.display()
@@ -662,232 +549,47 @@ fn recording_report(
         json!({
             "csv": csv_path.display().to_string(),
             "json": json_path.display().to_string(),
-            "summary": summary,
+            "summary": rec.summary,
         }),
         text,
     ))
 }
 
-/// One channel's file-level evaluation, written to `out`.
-#[allow(clippy::too_many_arguments)]
-fn run_channel(
-    args: &Args,
+/// The library's keys as the command's options (`channel` → `--channel`, …).
+fn with_options(e: gear_experiment::Error) -> anyhow::Error {
+    match e {
+        gear_experiment::Error::Input { key, message }
+            if ["shaft", "gear", "channel", "revs_per_block"].contains(&key.as_str()) =>
+        {
+            anyhow!("--{}: {message}", key.replace('_', "-"))
+        }
+        other => other.into(),
+    }
+}
+
+/// One channel's table, as text.
+fn channel_text(
     rig: &order_tracking::Rig,
-    manifest: &Path,
-    inputs: &[Input],
-    channel: &str,
-    out: &OutDir,
-    gear: u32,
-    ctx: &Ctx,
-) -> anyhow::Result<ChannelRun> {
-    let shafts: Vec<String> = rig.shafts.keys().cloned().collect();
-    let (shaft, _) = shaft_and_teeth(args, rig)?;
-    let channel = channel.to_string();
-    let state_of = |i: &Input| i.state.clone().unwrap_or_default();
-    // Training files: `split = train`, else a seeded draw of the healthy files.
-    let has_roles = inputs.iter().any(|i| i.role.is_some());
-    let train_idx: Vec<usize> = if has_roles {
-        (0..inputs.len())
-            .filter(|&k| inputs[k].role == Some(Role::Train))
-            .collect()
-    } else {
-        let healthy: Vec<usize> = (0..inputs.len())
-            .filter(|&k| state_of(&inputs[k]) == "healthy")
-            .collect();
-        let names: Vec<String> = healthy
-            .iter()
-            .map(|k| file_name(&inputs[*k].path))
-            .collect();
-        let split = split_groups(&names, args.test_fraction, args.seed)?;
-        split.train.iter().map(|&j| healthy[j]).collect()
-    };
-    if train_idx.is_empty() {
-        bail!("manifest {}: no training files", manifest.display());
-    }
-    // every test file's condition needs a training file of that condition (checked before
-    // any file is read)
-    let mut unknown: Vec<String> = Vec::new();
-    for (k, i) in inputs.iter().enumerate() {
-        if !train_idx.contains(&k) && !train_idx.iter().any(|&t| inputs[t].label == i.label) {
-            unknown.push(format!("{} (`{}`)", i.path.display(), i.label));
-        }
-    }
-    if !unknown.is_empty() {
-        let mut known: Vec<&str> = train_idx
-            .iter()
-            .map(|&t| inputs[t].label.as_str())
-            .collect();
-        known.sort_unstable();
-        known.dedup();
-        bail!(
-            "manifest {}, column `condition`: no training file of the condition of {} \
-             (training conditions: {})",
-            manifest.display(),
-            unknown.join(", "),
-            known.join(", ")
-        );
-    }
-    let say = |m: String| {
-        if !ctx.json {
-            eprintln!("{m}");
-        }
-    };
-    // Analyse every file once; training files first so they fix the samples per revolution.
-    let mut spr = BTreeMap::new();
-    let mut analysed: Vec<Option<Vec<(String, ShaftBlocks)>>> = vec![None; inputs.len()];
-    let order: Vec<usize> = train_idx
-        .iter()
-        .copied()
-        .chain((0..inputs.len()).filter(|k| !train_idx.contains(k)))
-        .collect();
-    for &k in &order {
-        say(format!(
-            "evaluate: {} ({})",
-            inputs[k].path.display(),
-            inputs[k].label
-        ));
-        analysed[k] = Some(analyse_file(
-            &inputs[k].path,
-            rig,
-            &shafts,
-            &channel,
-            args.revs_per_block,
-            &mut spr,
-        )?);
-    }
-    let train_inputs: Vec<Input> = train_idx.iter().map(|&k| inputs[k].clone()).collect();
-    let train_analysed: Vec<Vec<(String, ShaftBlocks)>> = train_idx
-        .iter()
-        .filter_map(|&k| analysed[k].clone())
-        .collect();
-    let (set, prov) = fit_analysed(
-        rig,
-        &args.rig,
-        &channel,
-        args.revs_per_block,
-        &train_inputs,
-        &train_analysed,
-        args.bandwidth_orders,
-        args.calibration.into(),
-    )?;
-    let mut scored = Vec::new();
-    let mut outcomes = Vec::new();
-    for k in (0..inputs.len()).filter(|k| !train_idx.contains(k)) {
-        let input = &inputs[k];
-        let sc = score_file(&set, &prov, rig, input, analysed[k].as_deref())?;
-        let ind = sc
-            .diagnosis
-            .indicators
-            .iter()
-            .find(|i| {
-                i.indicator.shaft == shaft
-                    && i.indicator.teeth == Some(gear)
-                    && i.indicator.hi == args.hi
-            })
-            .ok_or_else(|| anyhow!("no {} HI for {shaft}/{gear}", args.hi))?;
-        outcomes.push(FileOutcome {
-            file: input.path.display().to_string(),
-            state: state_of(input),
-            condition: input.label.clone(),
-            reference_speed_hz: ind.reference_speed_hz.unwrap_or(0.0),
-            block_sigmas: ind.block_sigmas.clone(),
-            file_sigma: ind.indicator.sigma,
-            localisation: sc.diagnosis.localisation.clone(),
-            expect: input
-                .expect
-                .clone()
-                .or_else(|| (state_of(input) == "healthy").then_some(Expect::Healthy)),
-        });
-        scored.push(sc);
-    }
-    let ev = summarise_files(&outcomes)?;
-    let (score_json, _) = report(&scored, &prov, false);
-    let held_out: Vec<String> = outcomes
-        .iter()
-        .filter(|o| o.state == "healthy")
-        .map(|o| o.file.clone())
-        .collect();
-    let mut csv = String::from(
-        "file,state,condition,reference_speed_hz,file_sigma,alarm,threshold,kind,shaft,teeth,largest_sigma,gear_sigma,other_sigma,evidence_ratio,expect,expect_ok\n",
-    );
-    let mut files_json = Vec::new();
-    let mut thresholds: Vec<f64> = Vec::new();
-    for (o, sc) in outcomes.iter().zip(&scored) {
-        let t = o.localisation.threshold;
-        push_threshold(&mut thresholds, t);
-        let l = &o.localisation;
-        let ok = o.expect.as_ref().map(|e| e.matches(l));
-        csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{}\n",
-            o.file,
-            o.state,
-            o.condition,
-            o.reference_speed_hz,
-            o.file_sigma,
-            verdict_cells(l),
-            l.gear_sigma.map(|g| g.to_string()).unwrap_or_default(),
-            l.other_sigma,
-            o.gear_margin(),
-            o.expect.as_ref().map(Expect::text).unwrap_or_default(),
-            ok.map(|b| b.to_string()).unwrap_or_default()
-        ));
-        let mut j = localisation_json(l, &o.condition);
-        j["file"] = json!(o.file);
-        j["state"] = json!(o.state);
-        j["reference_speed_hz"] = json!(o.reference_speed_hz);
-        j["file_sigma"] = json!(o.file_sigma);
-        j["indicators"] = json!(
-            sc.diagnosis
-                .indicators
-                .iter()
-                .map(
-                    |i| json!({"shaft": i.indicator.shaft, "teeth": i.indicator.teeth,
-                    "hi": i.indicator.hi, "sigma": i.indicator.sigma})
-                )
-                .collect::<Vec<_>>()
-        );
-        j["expect"] = json!(o.expect.as_ref().map(Expect::text));
-        j["expect_ok"] = json!(ok);
-        files_json.push(j);
-    }
-    let csv_path = out.write("files.csv", csv.as_bytes())?;
-    let summary = json!({
-        "rig": rig.name, "shaft": shaft, "teeth": gear, "hi": args.hi, "channel": channel,
-        "manifest": manifest.display().to_string(), "revs_per_block": args.revs_per_block,
-        "false_alarm_rate": health_indicator::FALSE_ALARM_RATE,
-        "alarm_thresholds": thresholds,
-        "training_files": train_inputs.iter().map(|i| i.path.display().to_string()).collect::<Vec<_>>(),
-        "held_out_healthy_files": held_out,
-        "states": ev.states, "cells": ev.cells, "gear_evidence_auc": ev.gear_evidence_auc,
-        "files": files_json, "indicators": score_json["indicators"],
-        "warnings": score_json["warnings"],
-    });
-    let json_path = out.write_json("evaluation.json", &summary)?;
-    let plot_path = plot_in(out, &format!("diagnosis.{}", args.format))?;
-    diagnosis_plot(
-        &plot_path,
-        &format!("{shaft}/{gear}, {channel}"),
-        (shaft.as_str(), gear),
-        &outcomes,
-        &thresholds,
-    )?;
+    plan: &ManifestPlan,
+    o: &ManifestEvalOptions,
+    run: &ChannelEvaluation,
+) -> String {
     let mut text = format!(
-        "{} {shaft}/{gear} {} HI, channel {channel}; trained on {} files; held-out healthy: {}\n\
+        "{} {}/{} {} HI, channel {}; trained on {} files; held-out healthy: {}\n\
          state            files    AUC  median σ  alarms  localisation\n",
         rig.name,
-        args.hi,
-        train_inputs.len(),
-        summary["held_out_healthy_files"]
-            .as_array()
-            .map(|a| a
-                .iter()
-                .filter_map(|v| v.as_str())
-                .map(|p| file_name(Path::new(p)))
-                .collect::<Vec<_>>()
-                .join(", "))
-            .unwrap_or_default()
+        plan.shaft,
+        plan.gear,
+        o.hi,
+        run.channel,
+        plan.train.len(),
+        run.held_out_healthy
+            .iter()
+            .map(|p| file_name(Path::new(p)))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
-    for s in &ev.states {
+    for s in &run.evaluation.states {
         text.push_str(&format!(
             "{:16} {:5} {:>6} {:9.2} {:7.2} {:>13}{}\n",
             s.state,
@@ -904,37 +606,17 @@ fn run_channel(
             }
         ));
     }
-    if let Some(a) = ev.gear_evidence_auc {
+    if let Some(a) = run.evaluation.gear_evidence_auc {
         text.push_str(&format!(
             "gear evidence AUC (evidence ratio, expect gear vs expect other): {a:.3}\n"
         ));
     }
     text.push_str(&format!(
         "alarm threshold {} σ (Student-t bound over the training recordings, false-alarm rate {} per file)\n",
-        fmt_thresholds(&thresholds),
+        fmt_thresholds(&run.thresholds),
         health_indicator::FALSE_ALARM_RATE
     ));
-    for w in score_json["warnings"].as_array().into_iter().flatten() {
-        say(format!(
-            "evaluate: warning: {}",
-            w.as_str().unwrap_or_default()
-        ));
-    }
-    text.push_str(&format!(
-        "wrote {}, {}, {}\n",
-        csv_path.display(),
-        json_path.display(),
-        plot_path.display()
-    ));
-    Ok(ChannelRun {
-        channel,
-        summary,
-        text,
-        outcomes,
-        scored,
-        csv_path,
-        json_path,
-    })
+    text
 }
 
 /// The diagnosis plot of a file-level evaluation (`diagnosis.png`): per test file, at its
@@ -1021,31 +703,6 @@ fn diagnosis_plot(
         },
     ];
     draw(path, &panels, 1300, 380)
-}
-
-/// Adds an alarm threshold to the list of distinct ones (equal, or within 1e-12 relative;
-/// infinite thresholds, with one training recording, are one).
-fn push_threshold(list: &mut Vec<f64>, t: f64) {
-    if !list
-        .iter()
-        .any(|x| *x == t || (x - t).abs() <= 1e-12 * t.abs())
-    {
-        list.push(t);
-    }
-}
-
-/// The verdict's six cells shared by `files.csv` and `recordings.csv`: alarm, threshold, kind,
-/// shaft, teeth, sigma.
-fn verdict_cells(l: &health_indicator::Localisation) -> String {
-    format!(
-        "{},{},{},{},{},{}",
-        l.alarm,
-        l.threshold,
-        l.kind.name(),
-        l.shaft.clone().unwrap_or_default(),
-        l.teeth.map(|z| z.to_string()).unwrap_or_default(),
-        l.sigma
-    )
 }
 
 /// Alarm thresholds as "7.17, 7.17".

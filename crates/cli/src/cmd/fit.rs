@@ -22,8 +22,8 @@ use crate::output::{Report, write_json};
 // other subcommands.
 use gear_experiment::health::{FitOptions, fit_inputs};
 pub use gear_experiment::health::{
-    Input, ShaftBlocks, analyse_file, block_features, channel_of, file_name, fit_analysed,
-    gear_ref, load_rig, manifest_inputs, plain_inputs, shaft_blocks,
+    Input, ShaftBlocks, block_features, file_name, gear_ref, load_rig, manifest_inputs,
+    plain_inputs, shaft_blocks,
 };
 
 /// Calibration of the σ scale.

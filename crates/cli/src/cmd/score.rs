@@ -17,9 +17,9 @@ use crate::output::Report;
 // The glue lives in gear-experiment (shared with the Python bindings).
 use gear_experiment::health::{
     Provenance, check_labels, check_same_gearbox, load_model, recording_verdicts, rig_warnings,
-    score_channels, score_inputs, score_rows,
+    score_channels, score_inputs,
 };
-pub use gear_experiment::health::{Scored, localisation_json, recording_json, score_file};
+use gear_experiment::health::{recording_json, score_file, score_report};
 
 /// Arguments of `gearlab score`.
 #[derive(Debug, clap::Args)]
@@ -42,114 +42,6 @@ pub struct Args {
     /// Include every feature (also each segment's spectral energies) in the output.
     #[arg(long)]
     pub all_features: bool,
-}
-
-/// Rows, indicators and localisation of scored files, as JSON and text.
-pub fn report(
-    scored: &[Scored],
-    prov: &Provenance,
-    all_features: bool,
-) -> (serde_json::Value, String) {
-    let mut rows = Vec::new();
-    let mut indicators = Vec::new();
-    let mut localisation = Vec::new();
-    let mut warnings = Vec::new();
-    let mut text =
-        String::from("file                           block shaft    gear   trad σ    sens σ\n");
-    for s in scored {
-        let d = &s.diagnosis;
-        let file = s.input.path.display().to_string();
-        for r in score_rows(s, prov, all_features) {
-            rows.push(json!({
-                "file": r.file, "block": r.block, "shaft": r.shaft, "gear": r.gear,
-                "teeth": r.teeth, "traditional_hi_sigma": r.traditional_hi_sigma,
-                "sensitive_hi_sigma": r.sensitive_hi_sigma, "own_hi_sigma": r.own_hi_sigma,
-                "calibration": r.calibration, "features": r.features,
-            }));
-            text.push_str(&format!(
-                "{:30} {:5} {:8} {:5} {:8.2}  {:8.2}\n",
-                s.records.file,
-                r.block,
-                r.shaft,
-                r.gear,
-                r.traditional_hi_sigma.unwrap_or(f64::NAN),
-                r.sensitive_hi_sigma.unwrap_or(f64::NAN)
-            ));
-        }
-        for sr in &s.records.shafts {
-            for (z, recs) in &sr.gears {
-                let find = |hi: &str| d.gear_indicator(&sr.shaft, *z, hi);
-                let gear = recs
-                    .first()
-                    .map(|r| r.gear.gear.clone())
-                    .unwrap_or_default();
-                let mut entry = json!({"file": file, "shaft": sr.shaft, "gear": gear, "teeth": z});
-                for i in ["traditional", "sensitive", "own", "images"]
-                    .into_iter()
-                    .filter_map(find)
-                {
-                    entry[i.indicator.hi.as_str()] = json!({
-                        "sigma": i.indicator.sigma, "calibration": i.calibration,
-                        "n_training_files": i.n_training_files,
-                        "reference_speed_hz": i.reference_speed_hz,
-                    });
-                }
-                indicators.push(entry);
-            }
-            if let Some(i) = d
-                .indicators
-                .iter()
-                .find(|i| i.indicator.shaft == sr.shaft && i.indicator.hi == "shaft_orders")
-            {
-                indicators.push(json!({
-                    "file": file, "shaft": sr.shaft, "gear": "shaft_orders",
-                    "shaft_orders": {
-                        "sigma": i.indicator.sigma, "calibration": i.calibration,
-                        "n_training_files": i.n_training_files,
-                        "reference_speed_hz": i.reference_speed_hz,
-                    }
-                }));
-            }
-        }
-        let l = &d.localisation;
-        let mut lj = localisation_json(l, &s.input.label);
-        lj["file"] = json!(file);
-        localisation.push(lj);
-        let named = match (&l.shaft, l.teeth) {
-            (Some(sh), Some(z)) => format!(" {sh}/{z}"),
-            _ => String::new(),
-        };
-        let also = if l.other_anomalies.is_empty() {
-            String::new()
-        } else {
-            let list: Vec<String> = l
-                .other_anomalies
-                .iter()
-                .map(|i| match i.teeth {
-                    Some(z) => format!("{}/{z} {} {:.1}σ", i.shaft, i.hi, i.sigma),
-                    None => format!("{} {} {:.1}σ", i.shaft, i.hi, i.sigma),
-                })
-                .collect();
-            format!("; other anomalies: {}", list.join(", "))
-        };
-        text.push_str(&format!(
-            "{}: alarm {} kind {}{named} (largest {:.2}σ; gear evidence {}; other {:.2}σ{also})\n",
-            s.records.file,
-            l.alarm,
-            l.kind.name(),
-            l.sigma,
-            l.gear_sigma.map_or("-".into(), |g| format!("{g:.2}σ")),
-            l.other_sigma
-        ));
-        warnings.extend(s.warnings());
-    }
-    (
-        json!({
-            "results": rows, "indicators": indicators, "localisation": localisation,
-            "warnings": warnings, "false_alarm_rate": health_indicator::FALSE_ALARM_RATE,
-        }),
-        text,
-    )
 }
 
 /// Runs the subcommand.
@@ -202,7 +94,7 @@ fn run_channels(args: &Args, ctx: &Ctx) -> anyhow::Result<Report> {
     let mut reports = Vec::with_capacity(per.len());
     for c in &per {
         warnings.extend(c.rig_warnings.iter().cloned());
-        let (mut value, _) = report(&c.scored, &c.provenance, args.all_features);
+        let (mut value, _) = score_report(&c.scored, &c.provenance, args.all_features);
         if let Some(w) = value.as_object_mut().and_then(|o| o.remove("warnings")) {
             warnings.extend(
                 w.as_array()
@@ -274,7 +166,7 @@ fn run_one(args: &Args, model: &std::path::Path, ctx: &Ctx) -> anyhow::Result<Re
         }
         scored.push(score_file(&set, &prov, &rig, i, None)?);
     }
-    let (mut value, text) = report(&scored, &prov, args.all_features);
+    let (mut value, text) = score_report(&scored, &prov, args.all_features);
     // the per-file warnings join the rig's in the report's list (stderr and `warnings`)
     if let Some(w) = value.as_object_mut().and_then(|o| o.remove("warnings")) {
         warnings.extend(
