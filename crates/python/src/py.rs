@@ -315,6 +315,85 @@ fn diagnose_recordings<'py>(
     Ok(out)
 }
 
+/// The file-level, condition-aware evaluation of a labelled manifest, as `gearlab evaluate
+/// --manifest MANIFEST --rig RIG` does (`docs/detector.md` §10): `manifest` a CSV with header
+/// `path,condition,state` and optionally `split` (`train`/`test`) and `expect` (`healthy`,
+/// `other`, `gear` or `SHAFT/TEETH`), paths relative to it. One model set is fitted on the
+/// training files (`split = train`, else a seeded draw of `test_fraction` of the healthy files
+/// held out), every test file is scored against its own condition and nearest speed and
+/// localised; per state the AUC of the `hi` of gear `gear` (teeth) on `shaft` against the
+/// held-out healthy files, median σ, alarm rate and localisation accuracy. `channels`: each
+/// evaluated on its own; with several, one verdict per recording is added.
+///
+/// Returns the dict the command writes to `OUT/evaluation.json`: with one channel its
+/// evaluation ({"states", "cells", "files", "gear_evidence_auc", "alarm_thresholds",
+/// "held_out_healthy_files", "training_files", "indicators", …}); with several {"channels":
+/// {name: that dict}, "recording": {"states", "cells", "files", "gear_evidence_auc", …}, …}.
+/// Everything is checked before any file is read. Warnings are raised as `UserWarning`.
+/// Releases the GIL.
+#[pyfunction]
+#[pyo3(signature = (manifest, rig, shaft=None, gear=None, channels=None, hi="sensitive", revs_per_block=4, bandwidth_orders=None, calibration="leave-one-out", test_fraction=0.1, seed=0))]
+#[allow(clippy::too_many_arguments)]
+fn evaluate_manifest<'py>(
+    py: Python<'py>,
+    manifest: PathBuf,
+    rig: PathBuf,
+    shaft: Option<String>,
+    gear: Option<u32>,
+    channels: Option<Vec<String>>,
+    hi: &str,
+    revs_per_block: usize,
+    bandwidth_orders: Option<u32>,
+    calibration: &str,
+    test_fraction: f64,
+    seed: u64,
+) -> PyResult<Bound<'py, PyAny>> {
+    use gear_experiment::file_eval::{
+        ManifestEvalOptions, evaluate_channel, evaluate_recordings, plan_manifest,
+    };
+    let r = load_rig(&rig)?;
+    let o = ManifestEvalOptions {
+        shaft,
+        gear,
+        channels: channels.unwrap_or_default(),
+        hi: hi.to_string(),
+        revs_per_block,
+        bandwidth_orders,
+        calibration: health::calibration(calibration).map_err(|e| err(e.into()))?,
+        test_fraction,
+        seed,
+    };
+    let (summary, warnings) = py
+        .detach(|| -> gear_experiment::Result<(Value, Vec<String>)> {
+            let plan = plan_manifest(&r, &manifest, &o)?;
+            let mut runs = Vec::new();
+            for c in &plan.channels {
+                runs.push(evaluate_channel(&r, &rig, &manifest, &plan, c, &o, |_| {})?);
+            }
+            let several = runs.len() > 1;
+            let warnings = runs
+                .iter()
+                .flat_map(|run| {
+                    run.warnings.iter().map(move |w| {
+                        if several {
+                            format!("{}: {w}", run.channel)
+                        } else {
+                            w.clone()
+                        }
+                    })
+                })
+                .collect();
+            let summary = match runs.as_slice() {
+                [one] => one.summary.clone(),
+                _ => evaluate_recordings(&r, &manifest, &plan, &o, &runs)?.summary,
+            };
+            Ok((summary, warnings))
+        })
+        .map_err(|e| err(e.into()))?;
+    warn_all(py, &warnings)?;
+    json_to_py(py, &summary)
+}
+
 /// Simulates one record of the 13-DOF gear-pair model, as `gearlab simulate` does.
 ///
 /// config: model config TOML (None: the embedded paper helical rig); fault: a state of the
@@ -1338,6 +1417,7 @@ fn _gearlab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(stiffness, m)?)?;
     m.add_function(wrap_pyfunction!(run_campaign, m)?)?;
     m.add_function(wrap_pyfunction!(diagnose_recordings, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate_manifest, m)?)?;
     m.add_class::<HealthModel>()?;
     Ok(())
 }

@@ -133,3 +133,43 @@ def test_a_rig_of_another_gearbox_is_refused(cli_models, tmp_path):
     wrong.write_text(PHM_RIG.read_text().replace("gear_teeth = [48, 24]", "gear_teeth = [48, 25]"))
     with pytest.raises(ValueError, match=r"shafts\.idler\.gear_teeth"):
         m.diagnose(PHM / "helical2_30hz_High_1_clip.zip", rig=wrong)
+
+
+@pytest.fixture(scope="module")
+def labelled(tmp_path_factory):
+    """A labelled manifest of the clips: one healthy training file, a held-out healthy file
+    and the chipped gear at both speeds."""
+    p = tmp_path_factory.mktemp("labelled") / "study.csv"
+    p.write_text(
+        "path,condition,state,split\n"
+        f"{PHM}/helical1_30hz_High_1_clip.zip,High,healthy,train\n"
+        f"{PHM}/helical1_50hz_High_1_clip.zip,High,healthy,test\n"
+        f"{PHM}/helical2_30hz_High_1_clip.zip,High,chipped,test\n"
+        f"{PHM}/helical2_50hz_High_1_clip.zip,High,chipped,test\n"
+    )
+    return p
+
+
+@pytest.mark.parametrize("channels", [["input_side"], CHANNELS])
+def test_evaluate_manifest_equals_gearlab_evaluate(cli, labelled, tmp_path, channels):
+    out = tmp_path / "ev"
+    args = ["evaluate", "--rig", PHM_RIG, "--manifest", labelled, "--shaft", "idler",
+            "--gear", "24", "--revs-per-block", "2", "--out", out]
+    for ch in channels:
+        args += ["--channel", ch]
+    cli(*args)
+    want = json.loads((out / "evaluation.json").read_text())
+    with pytest.warns(UserWarning):
+        got = gearlab.evaluate_manifest(labelled, PHM_RIG, shaft="idler", gear=24,
+                                        channels=channels, revs_per_block=2)
+    assert got == want
+    states = (got if len(channels) == 1 else got["recording"])["states"]
+    assert [s["state"] for s in states] == ["healthy", "chipped"]
+    assert [s["n_files"] for s in states] == [1, 2]
+
+
+def test_evaluate_manifest_checks_before_reading(labelled, tmp_path):
+    with pytest.raises(ValueError, match="shaft idler carries gears"):
+        gearlab.evaluate_manifest(labelled, PHM_RIG, shaft="idler", gear=25)
+    with pytest.raises(ValueError, match="given twice"):
+        gearlab.evaluate_manifest(labelled, PHM_RIG, channels=["input_side", "input_side"])

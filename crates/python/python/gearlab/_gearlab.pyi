@@ -155,6 +155,21 @@ def diagnose_recordings(
 ) -> List[Dict[str, Any]]:
     """One verdict per recording from one model per channel (`gearlab score --model A --model B`)."""
 
+def evaluate_manifest(
+    manifest: PathLike,
+    rig: PathLike,
+    shaft: Optional[str] = None,
+    gear: Optional[int] = None,
+    channels: Optional[Sequence[str]] = None,
+    hi: str = "sensitive",
+    revs_per_block: int = 4,
+    bandwidth_orders: Optional[int] = None,
+    calibration: str = "leave-one-out",
+    test_fraction: float = 0.1,
+    seed: int = 0,
+) -> Dict[str, Any]:
+    """`gearlab evaluate --manifest`: the dict it writes to `OUT/evaluation.json`."""
+
 class HealthModel:
     """Fitted traditional and sensitive HIs per gear, in the `gearlab fit` JSON format."""
 
