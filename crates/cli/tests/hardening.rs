@@ -1397,3 +1397,33 @@ fn an_out_that_is_an_existing_file_is_named_as_not_a_folder() {
     }
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
 }
+
+/// `simulate` then `analyze RECORD` analysed the `axial` channel (the first by name) and the
+/// text report did not name the channel; campaigns and the fixtures' rig use `vertical`. A
+/// record now defaults to `vertical`, and the text names the channel.
+#[test]
+fn analyze_of_a_simulated_record_takes_vertical_and_says_so() {
+    let d = tmp("rec-channel");
+    let sim = d.join("sim");
+    let r = run(&[
+        "--json",
+        "simulate",
+        "--seconds",
+        "0.5",
+        "--out",
+        sim.to_str().unwrap(),
+    ]);
+    let rec = r.json()["record"].as_str().unwrap().to_string();
+    let out = d.join("an");
+    let r = run(&["--json", "analyze", &rec, "--out", out.to_str().unwrap()]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert_eq!(r.json()["files"][0]["channel"], "vertical", "{}", r.stdout);
+    let out2 = d.join("an2");
+    let r = run(&["analyze", &rec, "--out", out2.to_str().unwrap()]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(
+        r.stdout.contains(": channel vertical, input shaft"),
+        "{}",
+        r.stdout
+    );
+}

@@ -157,3 +157,52 @@ fn a_byte_order_mark_is_skipped() {
         parse_table_named(Path::new("bomh.csv"), "\u{feff}time,acc\n0,1\n1,2\n").unwrap();
     assert_eq!(names, vec!["time", "acc"]);
 }
+
+/// A gearlab record's rig analysed the first channel by name by default: `axial` of a
+/// simulated record (channels `axial`, `horizontal`, `vertical`), while campaigns and the
+/// fixtures' rig use `vertical`, and `analyze`'s text did not say which channel it took. A
+/// record with a `vertical` channel now defaults to it; one without keeps the first by name.
+#[test]
+fn a_record_defaults_to_its_vertical_channel() {
+    use order_tracking::io::record::{self, Sidecar, SidecarTach};
+    let dir = tmp("rec");
+    let x: Vec<f64> = (0..2000).map(|i| (i as f64 * 0.01).sin()).collect();
+    let pulses: Vec<f64> = (0..10).map(|k| k as f64 * 0.1).collect();
+    let sidecar = |shafts: &[(&str, f64)]| Sidecar {
+        format: String::new(),
+        version: 0,
+        fs_hz: 1000.0,
+        channels: Default::default(),
+        tach: Some(SidecarTach {
+            channel: "tach".into(),
+            shaft: "input".into(),
+            pulses_per_rev: 1,
+            pulse_times_file: None,
+        }),
+        shafts: shafts.iter().map(|(n, r)| (n.to_string(), *r)).collect(),
+        gears: [("input".to_string(), vec![18])].into_iter().collect(),
+        meta: serde_json::Value::Null,
+    };
+    let chans: [(&str, &[f64]); 3] = [("axial", &x), ("horizontal", &x), ("vertical", &x)];
+    let p = record::write(
+        &dir,
+        "three",
+        sidecar(&[("input", 1.0)]),
+        &chans,
+        Some(&pulses),
+    )
+    .unwrap();
+    let rig = record::read(&p).unwrap().rig().unwrap();
+    assert_eq!(rig.default_channel_name(), Some("vertical"));
+    let chans: [(&str, &[f64]); 2] = [("b", &x), ("a", &x)];
+    let p = record::write(
+        &dir,
+        "two",
+        sidecar(&[("input", 1.0)]),
+        &chans,
+        Some(&pulses),
+    )
+    .unwrap();
+    let rig = record::read(&p).unwrap().rig().unwrap();
+    assert_eq!(rig.default_channel_name(), Some("a"));
+}

@@ -319,8 +319,9 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
                 });
                 json_in(&dir, "summary.json", &entry)?;
                 text.push_str(&format!(
-                    "{}: {} shaft {:.4} Hz, {} revolutions ({} block(s)), {} samples/rev; top orders {}\n",
+                    "{}: channel {}, {} shaft {:.4} Hz, {} revolutions ({} block(s)), {} samples/rev; top orders {}\n",
                     file.display(),
+                    a.channel,
                     a.shaft,
                     a.speed_hz,
                     a.revolutions,

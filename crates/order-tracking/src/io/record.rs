@@ -53,6 +53,11 @@ pub struct Sidecar {
     pub meta: serde_json::Value,
 }
 
+/// The channel a record's rig analyses by default when the record has it (the direction a
+/// simulated record measures, and a campaign's default `channel`); else the first non-tach
+/// channel by name.
+pub const RECORD_DEFAULT_CHANNEL: &str = "vertical";
+
 /// The `tach` object of a sidecar.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SidecarTach {
@@ -225,7 +230,13 @@ impl Record {
             },
             shafts,
             default_shaft: None,
-            default_channel: None,
+            // A simulated record's measured direction is `vertical` (the campaigns' channel);
+            // without this the first channel by name, `axial`, was analysed by default.
+            default_channel: self
+                .channels
+                .iter()
+                .any(|c| c.name == RECORD_DEFAULT_CHANNEL)
+                .then(|| RECORD_DEFAULT_CHANNEL.to_string()),
         };
         rig.validate().map_err(|e| e.in_file(&self.sidecar_path))?;
         Ok(rig)
