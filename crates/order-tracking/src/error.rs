@@ -280,15 +280,23 @@ pub enum Error {
     },
     /// The tachometer signal has too few threshold crossings to give any pulse.
     #[error(
-        "tachometer: found {found} pulse(s), need at least {min} (signal range {}..{})",
-        crate::io::compact(*min_level), crate::io::compact(*max_level)
+        "tachometer: found {found} pulse(s), need at least {min} ({})",
+        if min_level.is_nan() || max_level.is_nan() {
+            "pulse times given with the record, no signal searched".to_string()
+        } else {
+            format!(
+                "signal range {}..{}",
+                crate::io::compact(*min_level),
+                crate::io::compact(*max_level)
+            )
+        }
     )]
     NoPulses {
         /// Pulses found.
         found: usize,
         /// Pulses needed.
         min: usize,
-        /// Lowest tachometer sample.
+        /// Lowest tachometer sample (NaN when the pulse times were given, not detected).
         min_level: f64,
         /// Highest tachometer sample.
         max_level: f64,

@@ -206,3 +206,17 @@ fn a_record_defaults_to_its_vertical_channel() {
     let rig = record::read(&p).unwrap().rig().unwrap();
     assert_eq!(rig.default_channel_name(), Some("a"));
 }
+
+/// Pulse times given directly (a gearlab record of under one revolution) that are too few
+/// were reported as `(signal range NaN..NaN)`; the message now says the times were given.
+#[test]
+fn too_few_given_pulse_times_do_not_report_a_nan_range() {
+    let e = order_tracking::tacho::Pulses::new(vec![0.1], 1)
+        .unwrap_err()
+        .to_string();
+    assert!(!e.contains("NaN"), "{e}");
+    assert!(
+        e.contains("found 1 pulse(s), need at least 2 (pulse times given"),
+        "{e}"
+    );
+}
