@@ -420,3 +420,74 @@ fn evaluate_refuses_healthy_files_of_mixed_speeds_and_warns_of_state_speeds() {
         "{stderr}"
     );
 }
+
+/// `fit --channel tach` fitted a health model on the tachometer's pulse train (exit 0), which
+/// then scored files as if it described a gear; `evaluate --channel tach` likewise. Both now
+/// refuse the tachometer channel naming `--channel` and the rig's vibration channels; a rig
+/// whose `default_channel` is the tachometer is refused the same way.
+#[test]
+fn the_tachometer_channel_is_refused_as_the_vibration_channel() {
+    let dir = tmp("tach-channel");
+    let model = dir.join("m.json");
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "tach",
+        "--revs-per-block",
+        "1",
+        "--healthy",
+        &clip("helical1_30hz_High_1"),
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let want = "--channel: 'tach' is the tachometer channel of rig PHM09 helical gearbox: the \
+                health indicators need a vibration channel (input_side, output_side)";
+    assert_eq!(v["error"], want, "{v}");
+    assert!(!model.exists());
+    let state = format!("c={}", clip("helical2_30hz_High_1"));
+    let out = dir.join("ev");
+    let (code, v, _) = gearlab(&[
+        "evaluate",
+        "--rig",
+        &rig(),
+        "--channel",
+        "tach",
+        "--healthy",
+        &clip("helical1_30hz_High_1"),
+        "--state",
+        &state,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    assert_eq!(v["error"], want, "{v}");
+    // the rig's default channel set to the tachometer (a rig warning elsewhere)
+    let text = std::fs::read_to_string(rig()).unwrap().replace(
+        "default_channel = \"input_side\"",
+        "default_channel = \"tach\"",
+    );
+    let odd = dir.join("tach-default.toml");
+    std::fs::write(&odd, text).unwrap();
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        odd.to_str().unwrap(),
+        "--revs-per-block",
+        "1",
+        "--healthy",
+        &clip("helical1_30hz_High_1"),
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    assert!(
+        v["error"]
+            .as_str()
+            .unwrap()
+            .contains("(its default_channel)"),
+        "{v}"
+    );
+}

@@ -238,18 +238,48 @@ pub fn shafts_of(rig: &Rig, wanted: &[String]) -> Result<Vec<String>> {
     Ok(wanted.to_vec())
 }
 
-/// The channel to use: `wanted` or the rig's default.
+/// The channel to use: `wanted` or the rig's default. The tachometer channel is refused: the
+/// health indicators of its "synchronous average" describe the pulse train, not a gear (a
+/// model fitted on it scored files without complaint).
 pub fn channel_of(rig: &Rig, wanted: Option<&str>) -> Result<String> {
-    match wanted {
-        Some(c) => Ok(c.to_string()),
-        None => Ok(rig
+    let c = match wanted {
+        Some(c) => c.to_string(),
+        None => rig
             .default_channel_name()
             .ok_or_else(|| Error::Input {
                 key: "channel".into(),
                 message: format!("rig {} has no default channel: give one", rig.name),
             })?
-            .to_string()),
+            .to_string(),
+    };
+    if c == rig.tach.channel {
+        let vibration: Vec<&str> = rig
+            .channels
+            .keys()
+            .chain(rig.channel_names.keys())
+            .map(String::as_str)
+            .filter(|n| *n != rig.tach.channel)
+            .collect();
+        return Err(Error::Input {
+            key: "channel".into(),
+            message: format!(
+                "'{c}' is the tachometer channel of rig {}{}: the health indicators need a \
+                 vibration channel ({})",
+                rig.name,
+                if wanted.is_none() {
+                    " (its default_channel)"
+                } else {
+                    ""
+                },
+                if vibration.is_empty() {
+                    "the rig has none".to_string()
+                } else {
+                    vibration.join(", ")
+                }
+            ),
+        });
     }
+    Ok(c)
 }
 
 /// A file to analyse, with its manifest labels.

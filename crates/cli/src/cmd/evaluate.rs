@@ -182,6 +182,9 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     if args.channel.len() > 1 {
         bail!("several --channel need --manifest (the file-level evaluation)");
     }
+    let channel =
+        gear_experiment::health::channel_of(&rig, args.channel.first().map(String::as_str))
+            .map_err(crate::cmd::fit::flag_error)?;
     let states_in: Vec<(String, Vec<PathBuf>)> = args
         .states
         .iter()
@@ -210,7 +213,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             f,
             &rig,
             &shaft,
-            args.channel.first().map(String::as_str),
+            Some(channel.as_str()),
             args.revs_per_block,
             spr,
         )?;
