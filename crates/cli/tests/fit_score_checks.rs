@@ -491,3 +491,74 @@ fn the_tachometer_channel_is_refused_as_the_vibration_channel() {
         "{v}"
     );
 }
+
+/// A manifest evaluation whose split leaves no healthy test file analysed every file and then
+/// failed with `a file-level evaluation (held-out healthy files): 0 records, need at least 1`,
+/// naming neither the manifest nor the column. It is refused before any file is read, naming
+/// both; a manifest with one healthy file and no split column names the manifest too.
+#[test]
+fn a_manifest_without_a_held_out_healthy_file_is_refused_before_work() {
+    let dir = tmp("no-held-out");
+    let fx = root().join("fixtures/phm09");
+    let m = dir.join("ev.csv");
+    std::fs::write(
+        &m,
+        format!(
+            "path,condition,state,split\n{0}/helical1_30hz_High_1_clip.zip,High,healthy,train\n\
+             {0}/helical1_50hz_High_1_clip.zip,High,healthy,train\n\
+             {0}/no-such-file.zip,High,chipped,test\n",
+            fx.display()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("ev");
+    let (code, v, stderr) = gearlab(&[
+        "evaluate",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--revs-per-block",
+        "1",
+        "--manifest",
+        m.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let e = v["error"].as_str().unwrap();
+    assert!(
+        e.contains("ev.csv: no held-out healthy file: 2 of 2 healthy row(s) train the model (split = train): mark at least one healthy row split = test"),
+        "{e}"
+    );
+    assert!(
+        !stderr.contains("evaluate: "),
+        "files were analysed first: {stderr}"
+    );
+    std::fs::write(
+        &m,
+        format!(
+            "path,condition,state\n{0}/helical1_30hz_High_1_clip.zip,High,healthy\n\
+             {0}/helical2_30hz_High_1_clip.zip,High,chipped\n",
+            fx.display()
+        ),
+    )
+    .unwrap();
+    let (code, v, _) = gearlab(&[
+        "evaluate",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--manifest",
+        m.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let e = v["error"].as_str().unwrap();
+    assert!(
+        e.contains("ev.csv: splitting its 1 healthy file(s)") && e.contains("split column"),
+        "{e}"
+    );
+}

@@ -1115,6 +1115,33 @@ pub fn state_speed_warnings(
         .collect()
 }
 
+/// Refuses a file-level evaluation whose split holds no healthy test file (`train`: the
+/// indices of the training files in `inputs`): the false-alarm rate and the AUC are measured
+/// on held-out healthy files, and without one the evaluation failed only after every file was
+/// analysed, as `0 records, need at least 1`.
+pub fn check_held_out_healthy(inputs: &[Input], train: &[usize]) -> Result<()> {
+    let healthy = |i: &Input| i.state.as_deref() == Some("healthy");
+    let held_out = (0..inputs.len()).any(|k| !train.contains(&k) && healthy(&inputs[k]));
+    if held_out {
+        return Ok(());
+    }
+    let has_roles = inputs.iter().any(|i| i.role.is_some());
+    Err(Error::Input {
+        key: "manifest".into(),
+        message: format!(
+            "no held-out healthy file: {} of {} healthy row(s) train the model{}; the \
+             false-alarm rate and the AUC need at least one healthy test file",
+            train.iter().filter(|&&k| healthy(&inputs[k])).count(),
+            inputs.iter().filter(|i| healthy(i)).count(),
+            if has_roles {
+                " (split = train): mark at least one healthy row split = test"
+            } else {
+                ""
+            }
+        ),
+    })
+}
+
 /// Refuses labelled states that repeat a name, and files given in two roles (healthy and a
 /// state, or two states): a record cannot be both. `states`: (name, files) as given.
 pub fn check_states(healthy: &[PathBuf], states: &[(String, Vec<PathBuf>)]) -> Result<()> {

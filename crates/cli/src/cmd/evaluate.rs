@@ -687,12 +687,21 @@ fn run_channel(
             .iter()
             .map(|k| file_name(&inputs[*k].path))
             .collect();
-        let split = split_groups(&names, args.test_fraction, args.seed)?;
+        let split = split_groups(&names, args.test_fraction, args.seed).map_err(|e| {
+            anyhow!(
+                "manifest {}: splitting its {} healthy file(s) into training and test files: \
+                 {e}; give at least 2 healthy files, or a split column",
+                manifest.display(),
+                healthy.len()
+            )
+        })?;
         split.train.iter().map(|&j| healthy[j]).collect()
     };
     if train_idx.is_empty() {
         bail!("manifest {}: no training files", manifest.display());
     }
+    gear_experiment::health::check_held_out_healthy(inputs, &train_idx)
+        .map_err(|e| anyhow!("manifest {}: {}", manifest.display(), strip_key(e)))?;
     let say = |m: String| {
         if !ctx.json {
             eprintln!("{m}");
@@ -919,4 +928,12 @@ fn fmt_thresholds(t: &[f64]) -> String {
         .map(|t| format!("{t:.2}"))
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// The message of an input error without its key (the caller names the file instead).
+fn strip_key(e: gear_experiment::Error) -> String {
+    match e {
+        gear_experiment::Error::Input { message, .. } => message,
+        other => other.to_string(),
+    }
 }
