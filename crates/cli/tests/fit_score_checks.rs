@@ -562,3 +562,27 @@ fn a_manifest_without_a_held_out_healthy_file_is_refused_before_work() {
         "{e}"
     );
 }
+
+/// A missing file in `fit`, `score` or `evaluate` was reported as `reading X: X: No such file
+/// or directory`, the path twice; the reader's message names it once.
+#[test]
+fn a_missing_file_is_named_once() {
+    let dir = tmp("missing");
+    let missing = dir.join("gone.zip").display().to_string();
+    let model = dir.join("m.json").display().to_string();
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--healthy",
+        &missing,
+        "--out",
+        &model,
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let e = v["error"].as_str().unwrap();
+    assert_eq!(e.matches(missing.as_str()).count(), 1, "{e}");
+    assert!(e.contains("No such file or directory"), "{e}");
+}

@@ -172,7 +172,16 @@ pub fn measurement_blocks(
 
 /// Reads a file with `rig` (the path in errors).
 pub fn read_file(path: &Path, rig: &Rig) -> Result<Measurement> {
-    read_measurement(path, rig).ctx(|| format!("reading {}", path.display()))
+    // The reader's errors name the file already; a second `reading FILE: ` in front only
+    // repeated it (`reading a.zip: a.zip: No such file or directory`).
+    read_measurement(path, rig).map_err(|e| {
+        let e = Error::from(e);
+        if e.to_string().starts_with(&path.display().to_string()) {
+            e
+        } else {
+            e.context(format!("reading {}", path.display()))
+        }
+    })
 }
 
 /// Runs the pipeline on one file for one shaft.
