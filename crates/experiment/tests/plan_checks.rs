@@ -117,3 +117,20 @@ fn a_catalogue_tooth_missing_from_a_variant_s_wheel_is_a_plan_problem() {
         "{e}"
     );
 }
+
+/// A speed of 1e-300 rps was refused with its value spelt out in 301 digits; numbers in the
+/// message are compact now.
+#[test]
+fn a_tiny_speed_is_refused_in_a_compact_message() {
+    let mut c = campaign(4, 0.75);
+    c.campaign.speeds_rps = vec![1e-300];
+    let e = c
+        .resolve_with("slow.toml", None)
+        .expect_err("accepted")
+        .to_string();
+    assert!(
+        e.contains("a 0.3 s record at 1e-300 rps holds 1.543e-301 gear revolutions"),
+        "{e}"
+    );
+    assert!(e.len() < 400, "{e}");
+}

@@ -721,8 +721,14 @@ fn work_problems(c: &CampaignSection, v: &Variant) -> Vec<Problem> {
             out.push(Problem::new(
                 format!("campaign.speeds_rps[{i}]"),
                 format!(
-                    "a {} s record at {speed} rps holds {revs:.3} gear revolutions{tag}, fewer than one block of {need} (campaign.revs_per_block)",
-                    c.seconds_per_record
+                    "a {} s record at {} rps holds {} gear revolutions{tag}, fewer than one block of {need} (campaign.revs_per_block)",
+                    order_tracking::io::compact(c.seconds_per_record),
+                    order_tracking::io::compact(speed),
+                    if revs >= 1e-3 {
+                        format!("{revs:.3}")
+                    } else {
+                        format!("{revs:.3e}")
+                    }
                 ),
             ));
         }
