@@ -138,7 +138,7 @@ struct StateSpec {
     #[serde(default)]
     damage: Option<toml::Spanned<DamageShape>>,
     #[serde(default)]
-    damaged: Vec<toml::Spanned<DamagedSpec>>,
+    damaged: Option<toml::Spanned<Vec<toml::Spanned<DamagedSpec>>>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -470,7 +470,23 @@ impl FaultCatalogue {
                 ),
                 None => {}
             }
-            for (i, e) in s.damaged.into_iter().enumerate() {
+            // `damaged = []` names a fault and damages nothing: the state would be healthy
+            // under a fault's name (as `tooth = []`, refused below).
+            let damaged = match s.damaged {
+                Some(d) if d.get_ref().is_empty() => {
+                    bad(
+                        "damaged".into(),
+                        line_of(text, d.span().start),
+                        "the list of damaged teeth is empty (leave `damaged` out for a healthy \
+                         state)"
+                            .into(),
+                    );
+                    Vec::new()
+                }
+                Some(d) => d.into_inner(),
+                None => Vec::new(),
+            };
+            for (i, e) in damaged.into_iter().enumerate() {
                 let eline = line_of(text, e.span().start);
                 let e = e.into_inner();
                 let dline = line_of(text, e.damage.span().start);

@@ -236,3 +236,23 @@ fn missing_takes_no_parameters_and_problem_display() {
     let p = gear_geom::Problem::new("teeth_gear", "must be at least 5, got 3");
     assert_eq!(p.to_string(), "teeth_gear: must be at least 5, got 3");
 }
+
+/// `damaged = []` named a fault and damaged nothing: the state loaded as healthy under a
+/// fault's name (its GMS equal to healthy, a campaign's "fault" indistinguishable), while
+/// `tooth = []` was refused. It is refused the same way, with its key and line.
+#[test]
+fn an_empty_damaged_list_is_refused_like_an_empty_tooth_list() {
+    let text = "[[state]]\nname = \"healthy\"\n\n[[state]]\nname = \"CT9\"\ndamaged = []\n";
+    let e = gear_geom::FaultCatalogue::from_toml_str("e.toml", text)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("state[1].damaged: state \"CT9\", line 6: the list of damaged teeth is empty"),
+        "{e}"
+    );
+    // a state without `damaged` (or with entries) loads as before
+    let ok = "[[state]]\nname = \"healthy\"\n\n[[state]]\nname = \"P\"\ndamaged = [ { member = \"pinion\", tooth = 2, damage = { kind = \"missing\" } } ]\n";
+    let c = gear_geom::FaultCatalogue::from_toml_str("ok.toml", ok).unwrap();
+    assert_eq!(c.get("P").unwrap().damaged_teeth().len(), 1);
+    assert!(c.get("healthy").unwrap().damaged_teeth().is_empty());
+}
