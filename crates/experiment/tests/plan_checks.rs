@@ -134,3 +134,26 @@ fn a_tiny_speed_is_refused_in_a_compact_message() {
     );
     assert!(e.len() < 400, "{e}");
 }
+
+/// A catalogue state other than `healthy` without damage is warned about.
+#[test]
+fn a_fault_state_without_damage_is_warned_about() {
+    let dir = std::env::temp_dir().join(format!("gearlab-plan-nodmg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("f.toml"),
+        "[[state]]\nname = \"healthy\"\n\n[[state]]\nname = \"CT5\"\ndescription = \"to do\"\n",
+    )
+    .unwrap();
+    let mut c = campaign(4, 0.75);
+    c.campaign.states = None;
+    c.campaign.catalogue = Some("f.toml".into());
+    c.overrides
+        .insert("simulation.snr_db".into(), toml::Value::Float(20.0));
+    let w = c.resolve_with("n.toml", Some(&dir)).unwrap().warnings();
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].starts_with("state \"CT5\" of ") && w[0].contains("has no damage"),
+        "{w:?}"
+    );
+}

@@ -174,13 +174,32 @@ pub struct Resolved {
 }
 
 impl Resolved {
-    /// Questionable but legal choices of the campaign, one message each. A variant without any
+    /// Questionable but legal choices of the campaign, one message each: a fault state without
+    /// damage (a second healthy state), and a variant without any
     /// per-record randomness (no `simulation.snr_db`, no `simulation.speed_fluctuation_percent`,
     /// no sensor noise on the analysed sensor channel) simulates every record of a state and
     /// speed identically: the records differ only by a seed that changes nothing, so the healthy
     /// test records repeat the training records and every σ is in-sample.
     pub fn warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
+        // A fault state without damage is a second healthy state under a fault's name (its
+        // records are healthy records; its AUC is chance).
+        if let Ok(cat) = self.catalogue.parse() {
+            for name in &self.states {
+                if name.eq_ignore_ascii_case("healthy") {
+                    continue;
+                }
+                if let Some(st) = cat.get(name) {
+                    if st.damaged_teeth().is_empty() {
+                        out.push(format!(
+                            "state {name:?} of {} has no damage: its records are healthy \
+                             records under a fault's name",
+                            self.catalogue.origin
+                        ));
+                    }
+                }
+            }
+        }
         for v in &self.variants {
             let sim = &v.model.simulation;
             let sensor_noise = sim.transmission.enabled
