@@ -157,3 +157,37 @@ fn a_fault_state_without_damage_is_warned_about() {
         "{w:?}"
     );
 }
+
+/// Without `revs_per_block` each record is one block: 3 healthy records at train_fraction 0.9
+/// leave 2 training blocks. The plan and the dry run accepted it; the run simulated every case
+/// and then failed with `fitting the traditional detector …: fitting: 2 records, need at
+/// least 3`. It is a plan problem now, naming the key; with blocks of 2 revolutions the same
+/// campaign resolves.
+#[test]
+fn too_few_training_blocks_are_a_plan_problem() {
+    let mut c = campaign(3, 0.9);
+    c.campaign.revs_per_block = None;
+    let e = c
+        .clone()
+        .resolve_with("b.toml", None)
+        .expect_err("2 training blocks were accepted")
+        .to_string();
+    assert!(
+        e.contains(
+            "campaign.revs_per_block: at 45 rps the 2 training record(s) give at most 2 block(s)"
+        ),
+        "{e}"
+    );
+    c.campaign.revs_per_block = Some(2);
+    assert!(c.clone().resolve_with("b.toml", None).is_ok());
+    // blocks too long for more than one per record: named by the speed
+    c.campaign.revs_per_block = Some(6); // 0.3 s at 45 rps: 6.9 gear revolutions
+    let e = c
+        .resolve_with("b.toml", None)
+        .expect_err("2 training blocks were accepted")
+        .to_string();
+    assert!(
+        e.contains("campaign.speeds_rps[0]: at 45 rps the 2 training record(s) give at most 2"),
+        "{e}"
+    );
+}

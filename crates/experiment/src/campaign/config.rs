@@ -750,6 +750,47 @@ fn work_problems(c: &CampaignSection, v: &Variant) -> Vec<Problem> {
                     }
                 ),
             ));
+        } else if c.train_fraction > 0.0 && c.train_fraction < 1.0 && c.healthy_records >= 3 {
+            // The detectors are fitted on the training records' blocks and need 3
+            // (`StreamingFit`: leave-one-out needs 2 per left-out fit); counted optimistically
+            // (every whole block of the record), so a plan refused here could never fit.
+            let (train, _) = health_indicator::eval::group_split_sizes(
+                c.healthy_records,
+                1.0 - c.train_fraction,
+            );
+            let per_record = match c.revs_per_block {
+                Some(k) => (revs / k.max(1) as f64).floor() as usize,
+                None => 1,
+            };
+            let blocks = train.saturating_mul(per_record);
+            if blocks < 3 {
+                let key = if c.revs_per_block.is_none() {
+                    "campaign.revs_per_block".to_string()
+                } else {
+                    format!("campaign.speeds_rps[{i}]")
+                };
+                out.push(Problem::new(
+                    key,
+                    format!(
+                        "at {} rps{tag} the {train} training record(s) give at most {blocks} \
+                         block(s) ({}), and the detectors are fitted on at least 3: {}",
+                        order_tracking::io::compact(speed),
+                        match c.revs_per_block {
+                            Some(k) =>
+                                format!("{per_record} per record of {k} gear revolutions each"),
+                            None => "revs_per_block absent: one block per record".to_string(),
+                        },
+                        match c.revs_per_block {
+                            Some(_) =>
+                                "raise healthy_records, train_fraction or \
+                                        seconds_per_record, or set fewer revs_per_block",
+                            None =>
+                                "set revs_per_block (the default campaign: 2), or raise \
+                                     healthy_records or train_fraction",
+                        }
+                    ),
+                ));
+            }
         }
     }
     out
