@@ -501,13 +501,17 @@ fn a_manifest_without_a_held_out_healthy_file_is_refused_before_work() {
     let dir = tmp("no-held-out");
     let fx = root().join("fixtures/phm09");
     let m = dir.join("ev.csv");
+    // a file that cannot be read: analysed first, it would fail the run with its own error
+    let bad = dir.join("not-a-zip.zip");
+    std::fs::write(&bad, "not a zip").unwrap();
     std::fs::write(
         &m,
         format!(
             "path,condition,state,split\n{0}/helical1_30hz_High_1_clip.zip,High,healthy,train\n\
              {0}/helical1_50hz_High_1_clip.zip,High,healthy,train\n\
-             {0}/no-such-file.zip,High,chipped,test\n",
-            fx.display()
+             {1},High,chipped,test\n",
+            fx.display(),
+            bad.display()
         ),
     )
     .unwrap();
@@ -564,12 +568,15 @@ fn a_manifest_without_a_held_out_healthy_file_is_refused_before_work() {
 }
 
 /// A missing file in `fit`, `score` or `evaluate` was reported as `reading X: X: No such file
-/// or directory`, the path twice; the reader's message names it once.
+/// or directory`, the path twice, and only when its turn came (the files before it analysed
+/// first; a manifest's row 50 after 49 files). Every listed file is now checked before any is
+/// read, the path named once, a manifest's row and folder named.
 #[test]
-fn a_missing_file_is_named_once() {
+fn a_missing_file_is_named_once_before_any_work() {
     let dir = tmp("missing");
     let missing = dir.join("gone.zip").display().to_string();
     let model = dir.join("m.json").display().to_string();
+    let good = clip("helical1_30hz_High_1");
     let (code, v, _) = gearlab(&[
         "fit",
         "--rig",
@@ -577,12 +584,55 @@ fn a_missing_file_is_named_once() {
         "--channel",
         "input_side",
         "--healthy",
+        &good,
         &missing,
         "--out",
         &model,
     ]);
     assert_eq!(code, 1, "{v}");
     let e = v["error"].as_str().unwrap();
-    assert_eq!(e.matches(missing.as_str()).count(), 1, "{e}");
-    assert!(e.contains("No such file or directory"), "{e}");
+    assert_eq!(
+        e,
+        format!("--healthy: 1 of 2 file(s) do not exist, first {missing}")
+    );
+    let state = format!("c={missing}");
+    let out = dir.join("ev").display().to_string();
+    let (code, v, _) = gearlab(&[
+        "evaluate",
+        "--rig",
+        &rig(),
+        "--healthy",
+        &good,
+        "--state",
+        &state,
+        "--out",
+        &out,
+    ]);
+    assert_eq!(code, 1, "{v}");
+    assert_eq!(
+        v["error"].as_str().unwrap(),
+        format!("--state: 1 of 1 file(s) do not exist, first {missing}")
+    );
+    // a manifest: the row, the resolved path and the folder it is relative to
+    let m = dir.join("train.csv");
+    std::fs::write(&m, format!("path,condition\n{good},High\ngone.zip,High\n")).unwrap();
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--manifest",
+        m.to_str().unwrap(),
+        "--out",
+        &model,
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let e = v["error"].as_str().unwrap();
+    assert!(
+        e.contains("train.csv: 1 listed file(s) do not exist, first on line 3: ")
+            && e.contains("relative to the manifest's folder"),
+        "{e}"
+    );
+    assert_eq!(e.matches("gone.zip").count(), 1, "{e}");
 }

@@ -326,6 +326,7 @@ pub fn manifest_inputs(path: &Path, needs: ManifestNeeds) -> Result<Vec<Input>> 
     let rows = parse_manifest(&text, needs).ctx(|| format!("manifest {}", path.display()))?;
     let base = path.parent().unwrap_or(Path::new("."));
     let mut out: Vec<Input> = Vec::with_capacity(rows.len());
+    let lines: Vec<usize> = rows.iter().map(|r| r.line).collect();
     for r in rows {
         let p = base.join(&r.path);
         if out.iter().any(|i| i.path == p) {
@@ -342,7 +343,45 @@ pub fn manifest_inputs(path: &Path, needs: ManifestNeeds) -> Result<Vec<Input>> 
             expect: r.expect,
         });
     }
+    // Every listed file must exist before any is analysed (a missing row 50 used to fail
+    // after 49 files were read), and the message says where it was looked for.
+    let missing: Vec<(usize, &Input)> = lines
+        .iter()
+        .copied()
+        .zip(&out)
+        .filter(|(_, i)| !i.path.exists())
+        .collect();
+    if let Some(&(line, first)) = missing.first() {
+        return Err(Error::Input {
+            key: format!("manifest {}", path.display()),
+            message: format!(
+                "{} listed file(s) do not exist, first on line {line}: {} (paths are \
+                 relative to the manifest's folder {})",
+                missing.len(),
+                first.path.display(),
+                base.display()
+            ),
+        });
+    }
     Ok(out)
+}
+
+/// Refuses files that do not exist, before any is read: every one counted, the first named;
+/// `key` names the argument (`healthy`, `files`).
+pub fn check_exist(files: &[PathBuf], key: &str) -> Result<()> {
+    let missing: Vec<&PathBuf> = files.iter().filter(|p| !p.exists()).collect();
+    match missing.first() {
+        None => Ok(()),
+        Some(first) => Err(Error::Input {
+            key: key.to_string(),
+            message: format!(
+                "{} of {} file(s) do not exist, first {}",
+                missing.len(),
+                files.len(),
+                first.display()
+            ),
+        }),
+    }
 }
 
 /// Every shaft of one file, analysed once (the file is read once); `spr` fixes (or, when

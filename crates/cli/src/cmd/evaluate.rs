@@ -191,8 +191,11 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         .map(|s| parse_state(s))
         .collect::<anyhow::Result<_>>()?;
     // a file twice, a state twice, a file in two roles: refused before any analysis
+    let state_files: Vec<PathBuf> = states_in.iter().flat_map(|(_, f)| f.clone()).collect();
     gear_experiment::health::check_distinct(&args.healthy, "healthy")
         .and_then(|()| gear_experiment::health::check_states(&args.healthy, &states_in))
+        .and_then(|()| gear_experiment::health::check_exist(&args.healthy, "healthy"))
+        .and_then(|()| gear_experiment::health::check_exist(&state_files, "state"))
         .map_err(crate::cmd::fit::flag_error)?;
     if !(args.test_fraction > 0.0 && args.test_fraction < 1.0) {
         bail!(

@@ -91,7 +91,13 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     let rig = load_rig(&args.rig)?;
     let inputs = match &args.manifest {
         Some(m) => manifest_inputs(m, ManifestNeeds::default())?,
-        None => plain_inputs(&args.healthy),
+        None => {
+            // every file checked before any is read (the Python API keeps the reader's OSError)
+            gear_experiment::health::check_distinct(&args.healthy, "healthy")
+                .and_then(|()| gear_experiment::health::check_exist(&args.healthy, "healthy"))
+                .map_err(flag_error)?;
+            plain_inputs(&args.healthy)
+        }
     };
     let opts = FitOptions {
         channel: args.channel.clone(),

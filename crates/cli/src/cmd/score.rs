@@ -197,6 +197,8 @@ fn inputs_of(args: &Args, set: &health_indicator::ModelSet) -> anyhow::Result<Ve
     Ok(match &args.manifest {
         Some(m) => manifest_inputs(m, ManifestNeeds::default())?,
         None => {
+            gear_experiment::health::check_exist(&args.files, "FILE")
+                .map_err(crate::cmd::fit::flag_error)?;
             let label = plain_label(set)?;
             let mut v = plain_inputs(&args.files);
             v.iter_mut().for_each(|i| i.label.clone_from(&label));
