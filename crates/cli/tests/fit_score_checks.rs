@@ -636,3 +636,59 @@ fn a_missing_file_is_named_once_before_any_work() {
     );
     assert_eq!(e.matches("gone.zip").count(), 1, "{e}");
 }
+
+/// `fit --calibration leave-one-file-out` on one healthy file fell back to leave-one-out
+/// without a word (exit 0, no warning; only each model's `calibration` field said so). The
+/// substitution is now a warning per reference; the default calibration raises none.
+#[test]
+fn a_calibration_that_cannot_be_honoured_is_warned_about() {
+    let dir = tmp("lofo");
+    let model = dir.join("m.json").display().to_string();
+    let h = clip("helical1_30hz_High_1");
+    let (code, v, stderr) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--revs-per-block",
+        "1",
+        "--calibration",
+        "leave-one-file-out",
+        "--healthy",
+        &h,
+        "--out",
+        &model,
+    ]);
+    assert_eq!(code, 0, "{v}");
+    let w: Vec<&str> = v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    assert_eq!(w.len(), 3, "{w:?}"); // one per shaft of the rig
+    assert!(
+        w.iter().all(|w| w.contains("(1 training file(s)): calibrated leave_one_out instead of the requested leave_one_group_out")),
+        "{w:?}"
+    );
+    assert!(
+        stderr.contains("warning: shaft idler: reference `default`"),
+        "{stderr}"
+    );
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--revs-per-block",
+        "1",
+        "--healthy",
+        &h,
+        "--out",
+        &model,
+    ]);
+    assert_eq!(code, 0, "{v}");
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 0, "{v}");
+}

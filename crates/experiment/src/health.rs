@@ -687,11 +687,45 @@ pub fn fit_inputs(
         o.bandwidth_orders,
         o.calibration,
     )?;
+    warnings.extend(calibration_warnings(&set, o.calibration));
     Ok(Fitted {
         set,
         provenance,
         warnings,
     })
+}
+
+/// A warning per reference whose models were calibrated otherwise than asked: a reference of
+/// one training file cannot be calibrated leave-one-file-out, and the fit falls back to
+/// leave-one-out (recorded in each model, but said nowhere else).
+pub fn calibration_warnings(
+    set: &health_indicator::ModelSet,
+    asked: health_indicator::CalibrationMethod,
+) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for m in &set.models {
+        if m.calibration.method == asked {
+            continue;
+        }
+        let reference = match &m.condition {
+            Some(c) => format!(
+                "reference `{}` at {:.3} Hz ({} training file(s))",
+                c.label, c.speed_hz, c.n_files
+            ),
+            None => "the reference".to_string(),
+        };
+        let w = format!(
+            "shaft {}: {reference}: calibrated {} instead of the requested {} (it needs at \
+             least 2 training files per reference)",
+            m.gear.shaft,
+            m.calibration.method.name(),
+            asked.name()
+        );
+        if !out.contains(&w) {
+            out.push(w);
+        }
+    }
+    out
 }
 
 /// How a file was read (its reader's notes), once per file, prefixed with the path.
