@@ -613,6 +613,23 @@ fn a_missing_file_is_named_once_before_any_work() {
         v["error"].as_str().unwrap(),
         format!("--state: 1 of 1 file(s) do not exist, first {missing}")
     );
+    // analyze: before the first file's outputs are written
+    let an = dir.join("an");
+    let (code, v, _) = gearlab(&[
+        "analyze",
+        "--rig",
+        &rig(),
+        &good,
+        &missing,
+        "--out",
+        an.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    assert_eq!(
+        v["error"].as_str().unwrap(),
+        format!("FILE: 1 of 2 file(s) do not exist, first {missing}")
+    );
+    assert!(!an.exists(), "the first file was analysed before the check");
     // a manifest: the row, the resolved path and the folder it is relative to
     let m = dir.join("train.csv");
     std::fs::write(&m, format!("path,condition\n{good},High\ngone.zip,High\n")).unwrap();

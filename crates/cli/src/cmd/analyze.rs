@@ -240,6 +240,9 @@ fn write_outputs(a: &Analysis, dir: &OutDir, format: &str) -> anyhow::Result<ser
 /// Runs the subcommand.
 pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     crate::plot::check_format(&args.format)?;
+    // every file checked before the first is analysed (its outputs written)
+    gear_experiment::health::check_exist(&args.files, "FILE")
+        .map_err(crate::cmd::fit::flag_error)?;
     if args.revs_per_block == Some(0) {
         bail!("--revs-per-block must be at least 1");
     }
