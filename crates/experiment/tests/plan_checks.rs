@@ -191,3 +191,24 @@ fn too_few_training_blocks_are_a_plan_problem() {
         "{e}"
     );
 }
+
+/// A bad model value among the overrides (`stiffness.slices = 0`) was listed only once every
+/// other campaign problem was fixed, so "every problem at once" took several rounds; it is
+/// listed with them now.
+#[test]
+fn model_problems_are_listed_with_the_campaign_s_own() {
+    let mut c = campaign(4, 0.75);
+    c.overrides
+        .insert("simulation.snr".into(), toml::Value::Float(20.0));
+    c.overrides
+        .insert("stiffness.slices".into(), toml::Value::Integer(0));
+    let e = c
+        .resolve_with("all.toml", None)
+        .expect_err("accepted")
+        .to_string();
+    assert!(e.contains("overrides.simulation.snr: no such key"), "{e}");
+    assert!(
+        e.contains("model.stiffness: invalid mesh-stiffness parameters: slices"),
+        "{e}"
+    );
+}

@@ -563,8 +563,10 @@ impl CampaignConfig {
                 problems.push(Problem::new("campaign.channel", msg));
             }
         }
-        // The base model itself, with the first speed the campaign will use.
-        if base_ok && problems.is_empty() {
+        // The base model itself, with the first speed the campaign will use; listed with the
+        // campaign's own problems (it used to wait until they were fixed: "every problem at
+        // once" then took several rounds).
+        if base_ok {
             let text = toml::to_string(&base).unwrap_or_default();
             if let Ok(m) = toml::from_str::<ModelConfig>(&text) {
                 for p in m.problems(None) {
