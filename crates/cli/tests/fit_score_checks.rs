@@ -709,3 +709,54 @@ fn a_calibration_that_cannot_be_honoured_is_warned_about() {
     assert_eq!(code, 0, "{v}");
     assert_eq!(v["warnings"].as_array().unwrap().len(), 0, "{v}");
 }
+
+/// A fit on 3 blocks (the least it can compute) ran without a word, though its σ scale rests
+/// on spreads of 2 blocks (a PHM09 clip's idler shaft in blocks of 4 revolutions: on such a fit
+/// `evaluate` put every healthy block at −0.50 ± 0.05σ and the chipped gear at −0.6σ). It is
+/// warned about below 5 blocks, with the reason; 12 blocks raise no warning.
+#[test]
+fn a_fit_on_too_few_blocks_for_a_stable_sigma_is_warned_about() {
+    let dir = tmp("few-stable");
+    let model = dir.join("m.json").display().to_string();
+    let h = clip("helical1_30hz_High_1");
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--shaft",
+        "idler",
+        "--healthy",
+        &h,
+        "--out",
+        &model,
+    ]);
+    assert_eq!(code, 0, "{v}");
+    let w = v["warnings"].as_array().unwrap();
+    assert_eq!(w.len(), 1, "{v}");
+    let w = w[0].as_str().unwrap();
+    assert!(
+        w.starts_with("shaft idler: reference `default` at 9.9")
+            && w.contains("3 training block(s)")
+            && w.contains("unreliable below 5 blocks"),
+        "{w}"
+    );
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--shaft",
+        "idler",
+        "--revs-per-block",
+        "1",
+        "--healthy",
+        &h,
+        "--out",
+        &model,
+    ]);
+    assert_eq!(code, 0, "{v}");
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 0, "{v}");
+}

@@ -688,11 +688,50 @@ pub fn fit_inputs(
         o.calibration,
     )?;
     warnings.extend(calibration_warnings(&set, o.calibration));
+    warnings.extend(small_training_warnings(&set));
     Ok(Fitted {
         set,
         provenance,
         warnings,
     })
+}
+
+/// Fewest leave-one-out training blocks for a σ scale with a finite spread: each left-out
+/// block's z-scores use a spread of `n − 1` blocks, a Student t with `n − 2` degrees of freedom,
+/// whose variance is finite only above 2 (n ≥ 5).
+pub const MIN_STABLE_TRAINING_BLOCKS: usize = 5;
+
+/// A warning per shaft and reference whose leave-one-out models were fitted on fewer than
+/// [`MIN_STABLE_TRAINING_BLOCKS`] blocks: the fit runs (3 are enough to compute it), but its σ
+/// scale is dominated by the spread estimates of 2–3 blocks (a clip of 3 blocks gave every
+/// healthy block −0.50 ± 0.05σ and a chipped gear −0.6σ).
+pub fn small_training_warnings(set: &health_indicator::ModelSet) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for m in &set.models {
+        if m.calibration.method != health_indicator::CalibrationMethod::LeaveOneOut
+            || m.n_train >= MIN_STABLE_TRAINING_BLOCKS
+        {
+            continue;
+        }
+        let reference = match &m.condition {
+            Some(c) => format!("reference `{}` at {:.3} Hz", c.label, c.speed_hz),
+            None => "the reference".to_string(),
+        };
+        let w = format!(
+            "shaft {}: {reference}: {} training block(s): each leave-one-out z-score uses the \
+             spread of {} block(s), a t distribution with {} degree(s) of freedom and no finite \
+             variance, so its σ scale is unreliable below {MIN_STABLE_TRAINING_BLOCKS} blocks; \
+             give longer or more healthy files, or fewer revolutions per block",
+            m.gear.shaft,
+            m.n_train,
+            m.n_train.saturating_sub(1),
+            m.n_train.saturating_sub(2)
+        );
+        if !out.contains(&w) {
+            out.push(w);
+        }
+    }
+    out
 }
 
 /// A warning per reference whose models were calibrated otherwise than asked: a reference of
