@@ -760,3 +760,47 @@ fn a_fit_on_too_few_blocks_for_a_stable_sigma_is_warned_about() {
     assert_eq!(code, 0, "{v}");
     assert_eq!(v["warnings"].as_array().unwrap().len(), 0, "{v}");
 }
+
+/// A manifest test file whose condition no training file has failed only when its turn came,
+/// after every other file was analysed (`scoring …: condition `Low` has no healthy reference
+/// in the model`). It is refused before any file is read, naming the file and the labels.
+#[test]
+fn a_test_condition_without_training_files_is_refused_before_work() {
+    let dir = tmp("orphan-label");
+    let fx = root().join("fixtures/phm09");
+    let bad = dir.join("not-a-zip.zip"); // analysed first, it would fail with its own error
+    std::fs::write(&bad, "not a zip").unwrap();
+    let m = dir.join("ev.csv");
+    std::fs::write(
+        &m,
+        format!(
+            "path,condition,state,split\n{0}/helical1_30hz_High_1_clip.zip,High,healthy,train\n\
+             {0}/helical1_50hz_High_1_clip.zip,High,healthy,test\n{1},High,chipped,test\n\
+             {0}/helical2_50hz_High_1_clip.zip,Low,chipped,test\n",
+            fx.display(),
+            bad.display()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("ev");
+    let (code, v, _) = gearlab(&[
+        "evaluate",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--manifest",
+        m.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let e = v["error"].as_str().unwrap();
+    assert!(
+        e.contains("ev.csv: 1 test file(s) have a condition no training file has, first ")
+            && e.contains(
+                "helical2_50hz_High_1_clip.zip (condition `Low`; the training files have `High`)"
+            ),
+        "{e}"
+    );
+}

@@ -1263,6 +1263,39 @@ pub fn check_held_out_healthy(inputs: &[Input], train: &[usize]) -> Result<()> {
     })
 }
 
+/// Refuses test files whose condition label no training file has (`train`: the indices of
+/// the training files in `inputs`): such a file has no healthy reference to be scored
+/// against, and the evaluation failed on it only after every file was analysed.
+pub fn check_test_labels(inputs: &[Input], train: &[usize]) -> Result<()> {
+    let mut known: Vec<&str> = train.iter().map(|&k| inputs[k].label.as_str()).collect();
+    known.sort_unstable();
+    known.dedup();
+    let orphans: Vec<&Input> = (0..inputs.len())
+        .filter(|k| !train.contains(k))
+        .map(|k| &inputs[k])
+        .filter(|i| !known.contains(&i.label.as_str()))
+        .collect();
+    match orphans.first() {
+        None => Ok(()),
+        Some(first) => Err(Error::Input {
+            key: "manifest".into(),
+            message: format!(
+                "{} test file(s) have a condition no training file has, first {} (condition \
+                 `{}`; the training files have {}): each test file is scored against the \
+                 healthy reference of its own condition",
+                orphans.len(),
+                first.path.display(),
+                first.label,
+                known
+                    .iter()
+                    .map(|l| format!("`{l}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }),
+    }
+}
+
 /// Refuses labelled states that repeat a name, and files given in two roles (healthy and a
 /// state, or two states): a record cannot be both. `states`: (name, files) as given.
 pub fn check_states(healthy: &[PathBuf], states: &[(String, Vec<PathBuf>)]) -> Result<()> {

@@ -704,6 +704,7 @@ fn run_channel(
         bail!("manifest {}: no training files", manifest.display());
     }
     gear_experiment::health::check_held_out_healthy(inputs, &train_idx)
+        .and_then(|()| gear_experiment::health::check_test_labels(inputs, &train_idx))
         .map_err(|e| anyhow!("manifest {}: {}", manifest.display(), strip_key(e)))?;
     let say = |m: String| {
         if !ctx.json {
