@@ -804,3 +804,61 @@ fn a_test_condition_without_training_files_is_refused_before_work() {
         "{e}"
     );
 }
+
+/// `score --manifest` with a row whose condition the model does not know failed when its turn
+/// came, after the rows before it were analysed; it is refused before any file is read.
+#[test]
+fn score_refuses_an_unknown_condition_before_work() {
+    let dir = tmp("score-label");
+    let fx = root().join("fixtures/phm09");
+    let train = dir.join("train.csv");
+    std::fs::write(
+        &train,
+        format!(
+            "path,condition\n{}/helical1_30hz_High_1_clip.zip,High\n",
+            fx.display()
+        ),
+    )
+    .unwrap();
+    let model = dir.join("m.json");
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--revs-per-block",
+        "1",
+        "--manifest",
+        train.to_str().unwrap(),
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{v}");
+    let bad = dir.join("not-a-zip.zip"); // read first, it would fail with its own error
+    std::fs::write(&bad, "not a zip").unwrap();
+    let test = dir.join("test.csv");
+    std::fs::write(
+        &test,
+        format!(
+            "path,condition\n{},High\n{}/helical2_30hz_High_1_clip.zip,Low\n",
+            bad.display(),
+            fx.display()
+        ),
+    )
+    .unwrap();
+    let (code, v, _) = gearlab(&[
+        "score",
+        "--model",
+        model.to_str().unwrap(),
+        "--manifest",
+        test.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let e = v["error"].as_str().unwrap();
+    assert!(
+        e.contains("test.csv: 1 file(s) have a condition the model has no healthy reference for")
+            && e.contains("(condition `Low`; the model has `High`)"),
+        "{e}"
+    );
+}

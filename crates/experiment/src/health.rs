@@ -1296,6 +1296,38 @@ pub fn check_test_labels(inputs: &[Input], train: &[usize]) -> Result<()> {
     }
 }
 
+/// Refuses files to score whose condition label the model has no reference for, before any
+/// is read (a model without conditions takes every label). Each used to fail when its turn
+/// came, after the files before it were analysed.
+pub fn check_model_labels(inputs: &[Input], set: &health_indicator::ModelSet) -> Result<()> {
+    let known = set.labels();
+    if known.is_empty() {
+        return Ok(());
+    }
+    let orphans: Vec<&Input> = inputs
+        .iter()
+        .filter(|i| !known.contains(&i.label))
+        .collect();
+    match orphans.first() {
+        None => Ok(()),
+        Some(first) => Err(Error::Input {
+            key: "manifest".into(),
+            message: format!(
+                "{} file(s) have a condition the model has no healthy reference for, first {} \
+                 (condition `{}`; the model has {})",
+                orphans.len(),
+                first.path.display(),
+                first.label,
+                known
+                    .iter()
+                    .map(|l| format!("`{l}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }),
+    }
+}
+
 /// Refuses labelled states that repeat a name, and files given in two roles (healthy and a
 /// state, or two states): a record cannot be both. `states`: (name, files) as given.
 pub fn check_states(healthy: &[PathBuf], states: &[(String, Vec<PathBuf>)]) -> Result<()> {

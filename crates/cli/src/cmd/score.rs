@@ -195,7 +195,16 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
 /// The inputs of `score`: the manifest's, or the plain files with the model's only label.
 fn inputs_of(args: &Args, set: &health_indicator::ModelSet) -> anyhow::Result<Vec<Input>> {
     Ok(match &args.manifest {
-        Some(m) => manifest_inputs(m, ManifestNeeds::default())?,
+        Some(m) => {
+            let inputs = manifest_inputs(m, ManifestNeeds::default())?;
+            gear_experiment::health::check_model_labels(&inputs, set).map_err(|e| match e {
+                gear_experiment::Error::Input { message, .. } => {
+                    anyhow::anyhow!("manifest {}: {message}", m.display())
+                }
+                other => other.into(),
+            })?;
+            inputs
+        }
         None => {
             gear_experiment::health::check_exist(&args.files, "FILE")
                 .map_err(crate::cmd::fit::flag_error)?;
