@@ -420,3 +420,445 @@ fn evaluate_refuses_healthy_files_of_mixed_speeds_and_warns_of_state_speeds() {
         "{stderr}"
     );
 }
+
+/// `fit --channel tach` fitted a health model on the tachometer's pulse train (exit 0), which
+/// then scored files as if it described a gear; `evaluate --channel tach` likewise. Both now
+/// refuse the tachometer channel naming `--channel` and the rig's vibration channels; a rig
+/// whose `default_channel` is the tachometer is refused the same way.
+#[test]
+fn the_tachometer_channel_is_refused_as_the_vibration_channel() {
+    let dir = tmp("tach-channel");
+    let model = dir.join("m.json");
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "tach",
+        "--revs-per-block",
+        "1",
+        "--healthy",
+        &clip("helical1_30hz_High_1"),
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let want = "--channel: 'tach' is the tachometer channel of rig PHM09 helical gearbox: the \
+                health indicators need a vibration channel (input_side, output_side)";
+    assert_eq!(v["error"], want, "{v}");
+    assert!(!model.exists());
+    let state = format!("c={}", clip("helical2_30hz_High_1"));
+    let out = dir.join("ev");
+    let (code, v, _) = gearlab(&[
+        "evaluate",
+        "--rig",
+        &rig(),
+        "--channel",
+        "tach",
+        "--healthy",
+        &clip("helical1_30hz_High_1"),
+        "--state",
+        &state,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    assert_eq!(v["error"], want, "{v}");
+    // the rig's default channel set to the tachometer (a rig warning elsewhere)
+    let text = std::fs::read_to_string(rig()).unwrap().replace(
+        "default_channel = \"input_side\"",
+        "default_channel = \"tach\"",
+    );
+    let odd = dir.join("tach-default.toml");
+    std::fs::write(&odd, text).unwrap();
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        odd.to_str().unwrap(),
+        "--revs-per-block",
+        "1",
+        "--healthy",
+        &clip("helical1_30hz_High_1"),
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    assert!(
+        v["error"]
+            .as_str()
+            .unwrap()
+            .contains("(its default_channel)"),
+        "{v}"
+    );
+}
+
+/// A manifest evaluation whose split leaves no healthy test file analysed every file and then
+/// failed with `a file-level evaluation (held-out healthy files): 0 records, need at least 1`,
+/// naming neither the manifest nor the column. It is refused before any file is read, naming
+/// both; a manifest with one healthy file and no split column names the manifest too.
+#[test]
+fn a_manifest_without_a_held_out_healthy_file_is_refused_before_work() {
+    let dir = tmp("no-held-out");
+    let fx = root().join("fixtures/phm09");
+    let m = dir.join("ev.csv");
+    // a file that cannot be read: analysed first, it would fail the run with its own error
+    let bad = dir.join("not-a-zip.zip");
+    std::fs::write(&bad, "not a zip").unwrap();
+    std::fs::write(
+        &m,
+        format!(
+            "path,condition,state,split\n{0}/helical1_30hz_High_1_clip.zip,High,healthy,train\n\
+             {0}/helical1_50hz_High_1_clip.zip,High,healthy,train\n\
+             {1},High,chipped,test\n",
+            fx.display(),
+            bad.display()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("ev");
+    let (code, v, stderr) = gearlab(&[
+        "evaluate",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--revs-per-block",
+        "1",
+        "--manifest",
+        m.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let e = v["error"].as_str().unwrap();
+    assert!(
+        e.contains("ev.csv: no held-out healthy file: 2 of 2 healthy row(s) train the model (split = train): mark at least one healthy row split = test"),
+        "{e}"
+    );
+    assert!(
+        !stderr.contains("evaluate: "),
+        "files were analysed first: {stderr}"
+    );
+    std::fs::write(
+        &m,
+        format!(
+            "path,condition,state\n{0}/helical1_30hz_High_1_clip.zip,High,healthy\n\
+             {0}/helical2_30hz_High_1_clip.zip,High,chipped\n",
+            fx.display()
+        ),
+    )
+    .unwrap();
+    let (code, v, _) = gearlab(&[
+        "evaluate",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--manifest",
+        m.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let e = v["error"].as_str().unwrap();
+    assert!(
+        e.contains("ev.csv: splitting its 1 healthy file(s)") && e.contains("split column"),
+        "{e}"
+    );
+}
+
+/// A missing file in `fit`, `score` or `evaluate` was reported as `reading X: X: No such file
+/// or directory`, the path twice, and only when its turn came (the files before it analysed
+/// first; a manifest's row 50 after 49 files). Every listed file is now checked before any is
+/// read, the path named once, a manifest's row and folder named.
+#[test]
+fn a_missing_file_is_named_once_before_any_work() {
+    let dir = tmp("missing");
+    let missing = dir.join("gone.zip").display().to_string();
+    let model = dir.join("m.json").display().to_string();
+    let good = clip("helical1_30hz_High_1");
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--healthy",
+        &good,
+        &missing,
+        "--out",
+        &model,
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let e = v["error"].as_str().unwrap();
+    assert_eq!(
+        e,
+        format!("--healthy: 1 of 2 file(s) do not exist, first {missing}")
+    );
+    let state = format!("c={missing}");
+    let out = dir.join("ev").display().to_string();
+    let (code, v, _) = gearlab(&[
+        "evaluate",
+        "--rig",
+        &rig(),
+        "--healthy",
+        &good,
+        "--state",
+        &state,
+        "--out",
+        &out,
+    ]);
+    assert_eq!(code, 1, "{v}");
+    assert_eq!(
+        v["error"].as_str().unwrap(),
+        format!("--state: 1 of 1 file(s) do not exist, first {missing}")
+    );
+    // analyze: before the first file's outputs are written
+    let an = dir.join("an");
+    let (code, v, _) = gearlab(&[
+        "analyze",
+        "--rig",
+        &rig(),
+        &good,
+        &missing,
+        "--out",
+        an.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    assert_eq!(
+        v["error"].as_str().unwrap(),
+        format!("FILE: 1 of 2 file(s) do not exist, first {missing}")
+    );
+    assert!(!an.exists(), "the first file was analysed before the check");
+    // a manifest: the row, the resolved path and the folder it is relative to
+    let m = dir.join("train.csv");
+    std::fs::write(&m, format!("path,condition\n{good},High\ngone.zip,High\n")).unwrap();
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--manifest",
+        m.to_str().unwrap(),
+        "--out",
+        &model,
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let e = v["error"].as_str().unwrap();
+    assert!(
+        e.contains("train.csv: 1 listed file(s) do not exist, first on line 3: ")
+            && e.contains("relative to the manifest's folder"),
+        "{e}"
+    );
+    assert_eq!(e.matches("gone.zip").count(), 1, "{e}");
+}
+
+/// `fit --calibration leave-one-file-out` on one healthy file fell back to leave-one-out
+/// without a word (exit 0, no warning; only each model's `calibration` field said so). The
+/// substitution is now a warning per reference; the default calibration raises none.
+#[test]
+fn a_calibration_that_cannot_be_honoured_is_warned_about() {
+    let dir = tmp("lofo");
+    let model = dir.join("m.json").display().to_string();
+    let h = clip("helical1_30hz_High_1");
+    let (code, v, stderr) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--revs-per-block",
+        "1",
+        "--calibration",
+        "leave-one-file-out",
+        "--healthy",
+        &h,
+        "--out",
+        &model,
+    ]);
+    assert_eq!(code, 0, "{v}");
+    let w: Vec<&str> = v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    assert_eq!(w.len(), 3, "{w:?}"); // one per shaft of the rig
+    assert!(
+        w.iter().all(|w| w.contains("(1 training file(s)): calibrated leave_one_out instead of the requested leave_one_group_out")),
+        "{w:?}"
+    );
+    assert!(
+        stderr.contains("warning: shaft idler: reference `default`"),
+        "{stderr}"
+    );
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--revs-per-block",
+        "1",
+        "--healthy",
+        &h,
+        "--out",
+        &model,
+    ]);
+    assert_eq!(code, 0, "{v}");
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 0, "{v}");
+}
+
+/// A fit on 3 blocks (the least it can compute) ran without a word, though its σ scale rests
+/// on spreads of 2 blocks (a PHM09 clip's idler shaft in blocks of 4 revolutions: on such a fit
+/// `evaluate` put every healthy block at −0.50 ± 0.05σ and the chipped gear at −0.6σ). It is
+/// warned about below 5 blocks, with the reason; 12 blocks raise no warning.
+#[test]
+fn a_fit_on_too_few_blocks_for_a_stable_sigma_is_warned_about() {
+    let dir = tmp("few-stable");
+    let model = dir.join("m.json").display().to_string();
+    let h = clip("helical1_30hz_High_1");
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--shaft",
+        "idler",
+        "--healthy",
+        &h,
+        "--out",
+        &model,
+    ]);
+    assert_eq!(code, 0, "{v}");
+    let w = v["warnings"].as_array().unwrap();
+    assert_eq!(w.len(), 1, "{v}");
+    let w = w[0].as_str().unwrap();
+    assert!(
+        w.starts_with("shaft idler: reference `default` at 9.9")
+            && w.contains("3 training block(s)")
+            && w.contains("unreliable below 5 blocks"),
+        "{w}"
+    );
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--shaft",
+        "idler",
+        "--revs-per-block",
+        "1",
+        "--healthy",
+        &h,
+        "--out",
+        &model,
+    ]);
+    assert_eq!(code, 0, "{v}");
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 0, "{v}");
+}
+
+/// A manifest test file whose condition no training file has failed only when its turn came,
+/// after every other file was analysed (`scoring …: condition `Low` has no healthy reference
+/// in the model`). It is refused before any file is read, naming the file and the labels.
+#[test]
+fn a_test_condition_without_training_files_is_refused_before_work() {
+    let dir = tmp("orphan-label");
+    let fx = root().join("fixtures/phm09");
+    let bad = dir.join("not-a-zip.zip"); // analysed first, it would fail with its own error
+    std::fs::write(&bad, "not a zip").unwrap();
+    let m = dir.join("ev.csv");
+    std::fs::write(
+        &m,
+        format!(
+            "path,condition,state,split\n{0}/helical1_30hz_High_1_clip.zip,High,healthy,train\n\
+             {0}/helical1_50hz_High_1_clip.zip,High,healthy,test\n{1},High,chipped,test\n\
+             {0}/helical2_50hz_High_1_clip.zip,Low,chipped,test\n",
+            fx.display(),
+            bad.display()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("ev");
+    let (code, v, _) = gearlab(&[
+        "evaluate",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--manifest",
+        m.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let e = v["error"].as_str().unwrap();
+    assert!(
+        e.contains("ev.csv: 1 test file(s) have a condition no training file has, first ")
+            && e.contains(
+                "helical2_50hz_High_1_clip.zip (condition `Low`; the training files have `High`)"
+            ),
+        "{e}"
+    );
+}
+
+/// `score --manifest` with a row whose condition the model does not know failed when its turn
+/// came, after the rows before it were analysed; it is refused before any file is read.
+#[test]
+fn score_refuses_an_unknown_condition_before_work() {
+    let dir = tmp("score-label");
+    let fx = root().join("fixtures/phm09");
+    let train = dir.join("train.csv");
+    std::fs::write(
+        &train,
+        format!(
+            "path,condition\n{}/helical1_30hz_High_1_clip.zip,High\n",
+            fx.display()
+        ),
+    )
+    .unwrap();
+    let model = dir.join("m.json");
+    let (code, v, _) = gearlab(&[
+        "fit",
+        "--rig",
+        &rig(),
+        "--channel",
+        "input_side",
+        "--revs-per-block",
+        "1",
+        "--manifest",
+        train.to_str().unwrap(),
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{v}");
+    let bad = dir.join("not-a-zip.zip"); // read first, it would fail with its own error
+    std::fs::write(&bad, "not a zip").unwrap();
+    let test = dir.join("test.csv");
+    std::fs::write(
+        &test,
+        format!(
+            "path,condition\n{},High\n{}/helical2_30hz_High_1_clip.zip,Low\n",
+            bad.display(),
+            fx.display()
+        ),
+    )
+    .unwrap();
+    let (code, v, _) = gearlab(&[
+        "score",
+        "--model",
+        model.to_str().unwrap(),
+        "--manifest",
+        test.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{v}");
+    let e = v["error"].as_str().unwrap();
+    assert!(
+        e.contains("test.csv: 1 file(s) have a condition the model has no healthy reference for")
+            && e.contains("(condition `Low`; the model has `High`)"),
+        "{e}"
+    );
+}

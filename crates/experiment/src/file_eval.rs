@@ -17,8 +17,9 @@ use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::health::{
-    CalibrationMethod, Input, Scored, ShaftBlocks, analyse_file, channel_of, file_name,
-    fit_analysed, localisation_json, manifest_inputs, recording_json, score_file, score_report,
+    CalibrationMethod, Input, Scored, ShaftBlocks, analyse_file, channel_of,
+    check_held_out_healthy, check_test_labels, file_name, fit_analysed, localisation_json,
+    manifest_inputs, recording_json, score_file, score_report,
 };
 
 /// What to evaluate (the options of `gearlab evaluate --manifest`).
@@ -158,7 +159,16 @@ pub fn plan_manifest(rig: &Rig, manifest: &Path, o: &ManifestEvalOptions) -> Res
             .iter()
             .map(|k| file_name(&inputs[*k].path))
             .collect();
-        let split = split_groups(&names, o.test_fraction, o.seed)?;
+        let split = split_groups(&names, o.test_fraction, o.seed).map_err(|e| {
+            input_error(
+                &format!("manifest {}", manifest.display()),
+                format!(
+                    "splitting its {} healthy file(s) into training and test files: {e}; give \
+                     at least 2 healthy files, or a split column",
+                    healthy.len()
+                ),
+            )
+        })?;
         split.train.iter().map(|&j| healthy[j]).collect()
     };
     if train.is_empty() {
@@ -167,26 +177,15 @@ pub fn plan_manifest(rig: &Rig, manifest: &Path, o: &ManifestEvalOptions) -> Res
             "no training files".into(),
         ));
     }
-    // every test file's condition needs a training file of that condition
-    let mut unknown: Vec<String> = Vec::new();
-    for (k, i) in inputs.iter().enumerate() {
-        if !train.contains(&k) && !train.iter().any(|&t| inputs[t].label == i.label) {
-            unknown.push(format!("{} (`{}`)", i.path.display(), i.label));
-        }
-    }
-    if !unknown.is_empty() {
-        let mut known: Vec<&str> = train.iter().map(|&t| inputs[t].label.as_str()).collect();
-        known.sort_unstable();
-        known.dedup();
-        return Err(input_error(
-            &format!("manifest {}, column `condition`", manifest.display()),
-            format!(
-                "no training file of the condition of {} (training conditions: {})",
-                unknown.join(", "),
-                known.join(", ")
-            ),
-        ));
-    }
+    // a held-out healthy file, and a training file of every test file's condition
+    check_held_out_healthy(&inputs, &train)
+        .and_then(|()| check_test_labels(&inputs, &train))
+        .map_err(|e| match e {
+            Error::Input { message, .. } => {
+                input_error(&format!("manifest {}", manifest.display()), message)
+            }
+            other => other,
+        })?;
     Ok(ManifestPlan {
         shaft,
         gear,

@@ -172,7 +172,16 @@ pub fn measurement_blocks(
 
 /// Reads a file with `rig` (the path in errors).
 pub fn read_file(path: &Path, rig: &Rig) -> Result<Measurement> {
-    read_measurement(path, rig).ctx(|| format!("reading {}", path.display()))
+    // The reader's errors name the file already; a second `reading FILE: ` in front only
+    // repeated it (`reading a.zip: a.zip: No such file or directory`).
+    read_measurement(path, rig).map_err(|e| {
+        let e = Error::from(e);
+        if e.to_string().starts_with(&path.display().to_string()) {
+            e
+        } else {
+            e.context(format!("reading {}", path.display()))
+        }
+    })
 }
 
 /// Runs the pipeline on one file for one shaft.
@@ -238,18 +247,48 @@ pub fn shafts_of(rig: &Rig, wanted: &[String]) -> Result<Vec<String>> {
     Ok(wanted.to_vec())
 }
 
-/// The channel to use: `wanted` or the rig's default.
+/// The channel to use: `wanted` or the rig's default. The tachometer channel is refused: the
+/// health indicators of its "synchronous average" describe the pulse train, not a gear (a
+/// model fitted on it scored files without complaint).
 pub fn channel_of(rig: &Rig, wanted: Option<&str>) -> Result<String> {
-    match wanted {
-        Some(c) => Ok(c.to_string()),
-        None => Ok(rig
+    let c = match wanted {
+        Some(c) => c.to_string(),
+        None => rig
             .default_channel_name()
             .ok_or_else(|| Error::Input {
                 key: "channel".into(),
                 message: format!("rig {} has no default channel: give one", rig.name),
             })?
-            .to_string()),
+            .to_string(),
+    };
+    if c == rig.tach.channel {
+        let vibration: Vec<&str> = rig
+            .channels
+            .keys()
+            .chain(rig.channel_names.keys())
+            .map(String::as_str)
+            .filter(|n| *n != rig.tach.channel)
+            .collect();
+        return Err(Error::Input {
+            key: "channel".into(),
+            message: format!(
+                "'{c}' is the tachometer channel of rig {}{}: the health indicators need a \
+                 vibration channel ({})",
+                rig.name,
+                if wanted.is_none() {
+                    " (its default_channel)"
+                } else {
+                    ""
+                },
+                if vibration.is_empty() {
+                    "the rig has none".to_string()
+                } else {
+                    vibration.join(", ")
+                }
+            ),
+        });
     }
+    Ok(c)
 }
 
 /// A file to analyse, with its manifest labels.
@@ -287,6 +326,7 @@ pub fn manifest_inputs(path: &Path, needs: ManifestNeeds) -> Result<Vec<Input>> 
     let rows = parse_manifest(&text, needs).ctx(|| format!("manifest {}", path.display()))?;
     let base = path.parent().unwrap_or(Path::new("."));
     let mut out: Vec<Input> = Vec::with_capacity(rows.len());
+    let lines: Vec<usize> = rows.iter().map(|r| r.line).collect();
     for r in rows {
         let p = base.join(&r.path);
         if out.iter().any(|i| i.path == p) {
@@ -303,7 +343,45 @@ pub fn manifest_inputs(path: &Path, needs: ManifestNeeds) -> Result<Vec<Input>> 
             expect: r.expect,
         });
     }
+    // Every listed file must exist before any is analysed (a missing row 50 used to fail
+    // after 49 files were read), and the message says where it was looked for.
+    let missing: Vec<(usize, &Input)> = lines
+        .iter()
+        .copied()
+        .zip(&out)
+        .filter(|(_, i)| !i.path.exists())
+        .collect();
+    if let Some(&(line, first)) = missing.first() {
+        return Err(Error::Input {
+            key: format!("manifest {}", path.display()),
+            message: format!(
+                "{} listed file(s) do not exist, first on line {line}: {} (paths are \
+                 relative to the manifest's folder {})",
+                missing.len(),
+                first.path.display(),
+                base.display()
+            ),
+        });
+    }
     Ok(out)
+}
+
+/// Refuses files that do not exist, before any is read: every one counted, the first named;
+/// `key` names the argument (`healthy`, `files`).
+pub fn check_exist(files: &[PathBuf], key: &str) -> Result<()> {
+    let missing: Vec<&PathBuf> = files.iter().filter(|p| !p.exists()).collect();
+    match missing.first() {
+        None => Ok(()),
+        Some(first) => Err(Error::Input {
+            key: key.to_string(),
+            message: format!(
+                "{} of {} file(s) do not exist, first {}",
+                missing.len(),
+                files.len(),
+                first.display()
+            ),
+        }),
+    }
 }
 
 /// Every shaft of one file, analysed once (the file is read once); `spr` fixes (or, when
@@ -609,11 +687,84 @@ pub fn fit_inputs(
         o.bandwidth_orders,
         o.calibration,
     )?;
+    warnings.extend(calibration_warnings(&set, o.calibration));
+    warnings.extend(small_training_warnings(&set));
     Ok(Fitted {
         set,
         provenance,
         warnings,
     })
+}
+
+/// Fewest leave-one-out training blocks for a σ scale with a finite spread: each left-out
+/// block's z-scores use a spread of `n − 1` blocks, a Student t with `n − 2` degrees of freedom,
+/// whose variance is finite only above 2 (n ≥ 5).
+pub const MIN_STABLE_TRAINING_BLOCKS: usize = 5;
+
+/// A warning per shaft and reference whose leave-one-out models were fitted on fewer than
+/// [`MIN_STABLE_TRAINING_BLOCKS`] blocks: the fit runs (3 are enough to compute it), but its σ
+/// scale is dominated by the spread estimates of 2–3 blocks (a clip of 3 blocks gave every
+/// healthy block −0.50 ± 0.05σ and a chipped gear −0.6σ).
+pub fn small_training_warnings(set: &health_indicator::ModelSet) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for m in &set.models {
+        if m.calibration.method != health_indicator::CalibrationMethod::LeaveOneOut
+            || m.n_train >= MIN_STABLE_TRAINING_BLOCKS
+        {
+            continue;
+        }
+        let reference = match &m.condition {
+            Some(c) => format!("reference `{}` at {:.3} Hz", c.label, c.speed_hz),
+            None => "the reference".to_string(),
+        };
+        let w = format!(
+            "shaft {}: {reference}: {} training block(s): each leave-one-out z-score uses the \
+             spread of {} block(s), a t distribution with {} degree(s) of freedom and no finite \
+             variance, so its σ scale is unreliable below {MIN_STABLE_TRAINING_BLOCKS} blocks; \
+             give longer or more healthy files, or fewer revolutions per block",
+            m.gear.shaft,
+            m.n_train,
+            m.n_train.saturating_sub(1),
+            m.n_train.saturating_sub(2)
+        );
+        if !out.contains(&w) {
+            out.push(w);
+        }
+    }
+    out
+}
+
+/// A warning per reference whose models were calibrated otherwise than asked: a reference of
+/// one training file cannot be calibrated leave-one-file-out, and the fit falls back to
+/// leave-one-out (recorded in each model, but said nowhere else).
+pub fn calibration_warnings(
+    set: &health_indicator::ModelSet,
+    asked: health_indicator::CalibrationMethod,
+) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for m in &set.models {
+        if m.calibration.method == asked {
+            continue;
+        }
+        let reference = match &m.condition {
+            Some(c) => format!(
+                "reference `{}` at {:.3} Hz ({} training file(s))",
+                c.label, c.speed_hz, c.n_files
+            ),
+            None => "the reference".to_string(),
+        };
+        let w = format!(
+            "shaft {}: {reference}: calibrated {} instead of the requested {} (it needs at \
+             least 2 training files per reference)",
+            m.gear.shaft,
+            m.calibration.method.name(),
+            asked.name()
+        );
+        if !out.contains(&w) {
+            out.push(w);
+        }
+    }
+    out
 }
 
 /// How a file was read (its reader's notes), once per file, prefixed with the path.
@@ -997,39 +1148,6 @@ pub fn check_same_gearbox(
     }
 }
 
-/// Checks, before any file is read, that every input's condition label has a healthy
-/// reference in `set` (`origin` names the model in the message); a model without conditions
-/// (format version 1) scores any label. Every unknown label is listed with its files.
-pub fn check_labels(set: &ModelSet, inputs: &[Input], origin: &str) -> Result<()> {
-    let known = set.labels();
-    if known.is_empty() {
-        return Ok(());
-    }
-    let mut unknown: Vec<(String, Vec<String>)> = Vec::new();
-    for i in inputs.iter().filter(|i| !known.contains(&i.label)) {
-        let file = i.path.display().to_string();
-        match unknown.iter_mut().find(|(l, _)| *l == i.label) {
-            Some((_, files)) => files.push(file),
-            None => unknown.push((i.label.clone(), vec![file])),
-        }
-    }
-    if unknown.is_empty() {
-        return Ok(());
-    }
-    let list: Vec<String> = unknown
-        .iter()
-        .map(|(l, f)| format!("`{l}` ({} file(s): {})", f.len(), f.join(", ")))
-        .collect();
-    Err(Error::Input {
-        key: "condition".into(),
-        message: format!(
-            "{} has no healthy reference in {origin} (known: {})",
-            list.join("; "),
-            known.join(", ")
-        ),
-    })
-}
-
 /// One channel's scored files ([`score_channels`]).
 #[derive(Debug, Clone)]
 pub struct ChannelScores {
@@ -1103,11 +1221,13 @@ pub fn score_channels(
         }
     }
     for (k, (set, p)) in models.iter().enumerate() {
-        check_labels(
-            set,
-            inputs,
-            &format!("model {} (channel {})", k + 1, p.channel),
-        )?;
+        check_model_labels(inputs, set).map_err(|e| match e {
+            Error::Input { message, .. } => Error::Input {
+                key: format!("model {} (channel {})", k + 1, p.channel),
+                message,
+            },
+            other => other,
+        })?;
         if let Some((r, o)) = rig {
             let shafts: Vec<String> = p.shafts.keys().cloned().collect();
             check_same_gearbox(&p.rig, r, &shafts, o)?;
@@ -1505,6 +1625,98 @@ pub fn state_speed_warnings(
             })
         })
         .collect()
+}
+
+/// Refuses a file-level evaluation whose split holds no healthy test file (`train`: the
+/// indices of the training files in `inputs`): the false-alarm rate and the AUC are measured
+/// on held-out healthy files, and without one the evaluation failed only after every file was
+/// analysed, as `0 records, need at least 1`.
+pub fn check_held_out_healthy(inputs: &[Input], train: &[usize]) -> Result<()> {
+    let healthy = |i: &Input| i.state.as_deref() == Some("healthy");
+    let held_out = (0..inputs.len()).any(|k| !train.contains(&k) && healthy(&inputs[k]));
+    if held_out {
+        return Ok(());
+    }
+    let has_roles = inputs.iter().any(|i| i.role.is_some());
+    Err(Error::Input {
+        key: "manifest".into(),
+        message: format!(
+            "no held-out healthy file: {} of {} healthy row(s) train the model{}; the \
+             false-alarm rate and the AUC need at least one healthy test file",
+            train.iter().filter(|&&k| healthy(&inputs[k])).count(),
+            inputs.iter().filter(|i| healthy(i)).count(),
+            if has_roles {
+                " (split = train): mark at least one healthy row split = test"
+            } else {
+                ""
+            }
+        ),
+    })
+}
+
+/// Refuses test files whose condition label no training file has (`train`: the indices of
+/// the training files in `inputs`): such a file has no healthy reference to be scored
+/// against, and the evaluation failed on it only after every file was analysed.
+pub fn check_test_labels(inputs: &[Input], train: &[usize]) -> Result<()> {
+    let mut known: Vec<&str> = train.iter().map(|&k| inputs[k].label.as_str()).collect();
+    known.sort_unstable();
+    known.dedup();
+    let orphans: Vec<&Input> = (0..inputs.len())
+        .filter(|k| !train.contains(k))
+        .map(|k| &inputs[k])
+        .filter(|i| !known.contains(&i.label.as_str()))
+        .collect();
+    match orphans.first() {
+        None => Ok(()),
+        Some(first) => Err(Error::Input {
+            key: "manifest".into(),
+            message: format!(
+                "{} test file(s) have a condition no training file has, first {} (condition \
+                 `{}`; the training files have {}): each test file is scored against the \
+                 healthy reference of its own condition",
+                orphans.len(),
+                first.path.display(),
+                first.label,
+                known
+                    .iter()
+                    .map(|l| format!("`{l}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }),
+    }
+}
+
+/// Refuses files to score whose condition label the model has no reference for, before any
+/// is read (a model without conditions takes every label). Each used to fail when its turn
+/// came, after the files before it were analysed.
+pub fn check_model_labels(inputs: &[Input], set: &health_indicator::ModelSet) -> Result<()> {
+    let known = set.labels();
+    if known.is_empty() {
+        return Ok(());
+    }
+    let orphans: Vec<&Input> = inputs
+        .iter()
+        .filter(|i| !known.contains(&i.label))
+        .collect();
+    match orphans.first() {
+        None => Ok(()),
+        Some(first) => Err(Error::Input {
+            key: "manifest".into(),
+            message: format!(
+                "{} file(s) have a condition the model has no healthy reference for, first {} \
+                 (condition `{}`; the model has {})",
+                orphans.len(),
+                first.path.display(),
+                first.label,
+                known
+                    .iter()
+                    .map(|l| format!("`{l}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }),
+    }
 }
 
 /// Refuses labelled states that repeat a name, and files given in two roles (healthy and a

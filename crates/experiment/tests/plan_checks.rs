@@ -117,3 +117,98 @@ fn a_catalogue_tooth_missing_from_a_variant_s_wheel_is_a_plan_problem() {
         "{e}"
     );
 }
+
+/// A speed of 1e-300 rps was refused with its value spelt out in 301 digits; numbers in the
+/// message are compact now.
+#[test]
+fn a_tiny_speed_is_refused_in_a_compact_message() {
+    let mut c = campaign(4, 0.75);
+    c.campaign.speeds_rps = vec![1e-300];
+    let e = c
+        .resolve_with("slow.toml", None)
+        .expect_err("accepted")
+        .to_string();
+    assert!(
+        e.contains("a 0.3 s record at 1e-300 rps holds 1.543e-301 gear revolutions"),
+        "{e}"
+    );
+    assert!(e.len() < 400, "{e}");
+}
+
+/// A catalogue state other than `healthy` without damage is warned about.
+#[test]
+fn a_fault_state_without_damage_is_warned_about() {
+    let dir = std::env::temp_dir().join(format!("gearlab-plan-nodmg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("f.toml"),
+        "[[state]]\nname = \"healthy\"\n\n[[state]]\nname = \"CT5\"\ndescription = \"to do\"\n",
+    )
+    .unwrap();
+    let mut c = campaign(4, 0.75);
+    c.campaign.states = None;
+    c.campaign.catalogue = Some("f.toml".into());
+    c.overrides
+        .insert("simulation.snr_db".into(), toml::Value::Float(20.0));
+    let w = c.resolve_with("n.toml", Some(&dir)).unwrap().warnings();
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].starts_with("state \"CT5\" of ") && w[0].contains("has no damage"),
+        "{w:?}"
+    );
+}
+
+/// Without `revs_per_block` each record is one block: 3 healthy records at train_fraction 0.9
+/// leave 2 training blocks. The plan and the dry run accepted it; the run simulated every case
+/// and then failed with `fitting the traditional detector …: fitting: 2 records, need at
+/// least 3`. It is a plan problem now, naming the key; with blocks of 2 revolutions the same
+/// campaign resolves.
+#[test]
+fn too_few_training_blocks_are_a_plan_problem() {
+    let mut c = campaign(3, 0.9);
+    c.campaign.revs_per_block = None;
+    let e = c
+        .clone()
+        .resolve_with("b.toml", None)
+        .expect_err("2 training blocks were accepted")
+        .to_string();
+    assert!(
+        e.contains(
+            "campaign.revs_per_block: at 45 rps the 2 training record(s) give at most 2 block(s)"
+        ),
+        "{e}"
+    );
+    c.campaign.revs_per_block = Some(2);
+    assert!(c.clone().resolve_with("b.toml", None).is_ok());
+    // blocks too long for more than one per record: named by the speed
+    c.campaign.revs_per_block = Some(6); // 0.3 s at 45 rps: 6.9 gear revolutions
+    let e = c
+        .resolve_with("b.toml", None)
+        .expect_err("2 training blocks were accepted")
+        .to_string();
+    assert!(
+        e.contains("campaign.speeds_rps[0]: at 45 rps the 2 training record(s) give at most 2"),
+        "{e}"
+    );
+}
+
+/// A bad model value among the overrides (`stiffness.slices = 0`) was listed only once every
+/// other campaign problem was fixed, so "every problem at once" took several rounds; it is
+/// listed with them now.
+#[test]
+fn model_problems_are_listed_with_the_campaign_s_own() {
+    let mut c = campaign(4, 0.75);
+    c.overrides
+        .insert("simulation.snr".into(), toml::Value::Float(20.0));
+    c.overrides
+        .insert("stiffness.slices".into(), toml::Value::Integer(0));
+    let e = c
+        .resolve_with("all.toml", None)
+        .expect_err("accepted")
+        .to_string();
+    assert!(e.contains("overrides.simulation.snr: no such key"), "{e}");
+    assert!(
+        e.contains("model.stiffness: invalid mesh-stiffness parameters: slices"),
+        "{e}"
+    );
+}

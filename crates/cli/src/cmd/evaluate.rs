@@ -182,14 +182,20 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
     if args.channel.len() > 1 {
         bail!("several --channel need --manifest (the file-level evaluation)");
     }
+    let channel =
+        gear_experiment::health::channel_of(&rig, args.channel.first().map(String::as_str))
+            .map_err(crate::cmd::fit::flag_error)?;
     let states_in: Vec<(String, Vec<PathBuf>)> = args
         .states
         .iter()
         .map(|s| parse_state(s))
         .collect::<anyhow::Result<_>>()?;
     // a file twice, a state twice, a file in two roles: refused before any analysis
+    let state_files: Vec<PathBuf> = states_in.iter().flat_map(|(_, f)| f.clone()).collect();
     gear_experiment::health::check_distinct(&args.healthy, "healthy")
         .and_then(|()| gear_experiment::health::check_states(&args.healthy, &states_in))
+        .and_then(|()| gear_experiment::health::check_exist(&args.healthy, "healthy"))
+        .and_then(|()| gear_experiment::health::check_exist(&state_files, "state"))
         .map_err(crate::cmd::fit::flag_error)?;
     if !(args.test_fraction > 0.0 && args.test_fraction < 1.0) {
         bail!(
@@ -210,7 +216,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             f,
             &rig,
             &shaft,
-            args.channel.first().map(String::as_str),
+            Some(channel.as_str()),
             args.revs_per_block,
             spr,
         )?;

@@ -16,8 +16,8 @@ use crate::output::Report;
 
 // The glue lives in gear-experiment (shared with the Python bindings).
 use gear_experiment::health::{
-    Provenance, check_labels, check_same_gearbox, load_model, recording_verdicts, rig_warnings,
-    score_channels, score_inputs,
+    Provenance, check_model_labels, check_same_gearbox, load_model, recording_verdicts,
+    rig_warnings, score_channels, score_inputs,
 };
 use gear_experiment::health::{recording_json, score_file, score_report};
 
@@ -54,6 +54,10 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
 
 /// The inputs of `score`: the manifest's, or the plain files with the model's only label.
 fn inputs_of(args: &Args, set: &health_indicator::ModelSet) -> anyhow::Result<Vec<Input>> {
+    if args.manifest.is_none() {
+        gear_experiment::health::check_exist(&args.files, "FILE")
+            .map_err(crate::cmd::fit::flag_error)?;
+    }
     Ok(score_inputs(set, &args.files, args.manifest.as_deref())?)
 }
 
@@ -154,7 +158,13 @@ fn run_one(args: &Args, model: &std::path::Path, ctx: &Ctx) -> anyhow::Result<Re
     };
     let mut warnings = rig_warnings(&rig, &rig_origin);
     let inputs = inputs_of(args, &set)?;
-    check_labels(&set, &inputs, &model.display().to_string())?;
+    check_model_labels(&inputs, &set).map_err(|e| match e {
+        gear_experiment::Error::Input { message, .. } => match &args.manifest {
+            Some(m) => anyhow::anyhow!("manifest {}: {message}", m.display()),
+            None => anyhow::anyhow!("{}: {message}", model.display()),
+        },
+        other => other.into(),
+    })?;
     if args.rig.is_some() {
         let shafts: Vec<String> = prov.shafts.keys().cloned().collect();
         check_same_gearbox(&prov.rig, &rig, &shafts, &rig_origin)?;

@@ -174,13 +174,32 @@ pub struct Resolved {
 }
 
 impl Resolved {
-    /// Questionable but legal choices of the campaign, one message each. A variant without any
+    /// Questionable but legal choices of the campaign, one message each: a fault state without
+    /// damage (a second healthy state), and a variant without any
     /// per-record randomness (no `simulation.snr_db`, no `simulation.speed_fluctuation_percent`,
     /// no sensor noise on the analysed sensor channel) simulates every record of a state and
     /// speed identically: the records differ only by a seed that changes nothing, so the healthy
     /// test records repeat the training records and every σ is in-sample.
     pub fn warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
+        // A fault state without damage is a second healthy state under a fault's name (its
+        // records are healthy records; its AUC is chance).
+        if let Ok(cat) = self.catalogue.parse() {
+            for name in &self.states {
+                if name.eq_ignore_ascii_case("healthy") {
+                    continue;
+                }
+                if let Some(st) = cat.get(name) {
+                    if st.damaged_teeth().is_empty() {
+                        out.push(format!(
+                            "state {name:?} of {} has no damage: its records are healthy \
+                             records under a fault's name",
+                            self.catalogue.origin
+                        ));
+                    }
+                }
+            }
+        }
         for v in &self.variants {
             let sim = &v.model.simulation;
             let sensor_noise = sim.transmission.enabled
@@ -544,8 +563,10 @@ impl CampaignConfig {
                 problems.push(Problem::new("campaign.channel", msg));
             }
         }
-        // The base model itself, with the first speed the campaign will use.
-        if base_ok && problems.is_empty() {
+        // The base model itself, with the first speed the campaign will use; listed with the
+        // campaign's own problems (it used to wait until they were fixed: "every problem at
+        // once" then took several rounds).
+        if base_ok {
             let text = toml::to_string(&base).unwrap_or_default();
             if let Ok(m) = toml::from_str::<ModelConfig>(&text) {
                 for p in m.problems(None) {
@@ -721,10 +742,57 @@ fn work_problems(c: &CampaignSection, v: &Variant) -> Vec<Problem> {
             out.push(Problem::new(
                 format!("campaign.speeds_rps[{i}]"),
                 format!(
-                    "a {} s record at {speed} rps holds {revs:.3} gear revolutions{tag}, fewer than one block of {need} (campaign.revs_per_block)",
-                    c.seconds_per_record
+                    "a {} s record at {} rps holds {} gear revolutions{tag}, fewer than one block of {need} (campaign.revs_per_block)",
+                    order_tracking::io::compact(c.seconds_per_record),
+                    order_tracking::io::compact(speed),
+                    if revs >= 1e-3 {
+                        format!("{revs:.3}")
+                    } else {
+                        format!("{revs:.3e}")
+                    }
                 ),
             ));
+        } else if c.train_fraction > 0.0 && c.train_fraction < 1.0 && c.healthy_records >= 3 {
+            // The detectors are fitted on the training records' blocks and need 3
+            // (`StreamingFit`: leave-one-out needs 2 per left-out fit); counted optimistically
+            // (every whole block of the record), so a plan refused here could never fit.
+            let (train, _) = health_indicator::eval::group_split_sizes(
+                c.healthy_records,
+                1.0 - c.train_fraction,
+            );
+            let per_record = match c.revs_per_block {
+                Some(k) => (revs / k.max(1) as f64).floor() as usize,
+                None => 1,
+            };
+            let blocks = train.saturating_mul(per_record);
+            if blocks < 3 {
+                let key = if c.revs_per_block.is_none() {
+                    "campaign.revs_per_block".to_string()
+                } else {
+                    format!("campaign.speeds_rps[{i}]")
+                };
+                out.push(Problem::new(
+                    key,
+                    format!(
+                        "at {} rps{tag} the {train} training record(s) give at most {blocks} \
+                         block(s) ({}), and the detectors are fitted on at least 3: {}",
+                        order_tracking::io::compact(speed),
+                        match c.revs_per_block {
+                            Some(k) =>
+                                format!("{per_record} per record of {k} gear revolutions each"),
+                            None => "revs_per_block absent: one block per record".to_string(),
+                        },
+                        match c.revs_per_block {
+                            Some(_) =>
+                                "raise healthy_records, train_fraction or \
+                                        seconds_per_record, or set fewer revs_per_block",
+                            None =>
+                                "set revs_per_block (the default campaign: 2), or raise \
+                                     healthy_records or train_fraction",
+                        }
+                    ),
+                ));
+            }
         }
     }
     out
