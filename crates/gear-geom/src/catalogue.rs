@@ -437,10 +437,17 @@ impl FaultCatalogue {
             };
             if name.trim().is_empty() {
                 bad("name".into(), line, "must not be empty".into());
+            } else if name.trim() != name {
+                // "healthy " is not the healthy state, and names become file names
+                bad(
+                    "name".into(),
+                    line,
+                    format!("leading or trailing white space: write {:?}", name.trim()),
+                );
             }
             if states
                 .iter()
-                .any(|o: &FaultState| o.name.eq_ignore_ascii_case(&name))
+                .any(|o: &FaultState| o.name.trim().eq_ignore_ascii_case(name.trim()))
             {
                 bad(
                     "name".into(),

@@ -256,3 +256,20 @@ fn an_empty_damaged_list_is_refused_like_an_empty_tooth_list() {
     assert_eq!(c.get("P").unwrap().damaged_teeth().len(), 1);
     assert!(c.get("healthy").unwrap().damaged_teeth().is_empty());
 }
+
+/// A state named "healthy " (trailing space) loaded beside "Healthy": the evaluation takes the
+/// first name equal to `healthy` ignoring case as the healthy state, so the other ran as a
+/// fault without damage. Surrounding white space is refused, and names that differ only by
+/// it (or by case) are duplicates.
+#[test]
+fn state_names_with_surrounding_white_space_are_refused() {
+    let text = "[[state]]\nname = \"Healthy\"\n\n[[state]]\nname = \"healthy \"\n";
+    let e = gear_geom::FaultCatalogue::from_toml_str("w.toml", text)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("state[1].name: state \"healthy \", line 5: leading or trailing white space: write \"healthy\""),
+        "{e}"
+    );
+    assert!(e.contains("duplicate state name \"healthy \""), "{e}");
+}
