@@ -92,20 +92,23 @@ fn input_error(key: &str, message: String) -> Error {
     }
 }
 
-/// Reads the manifest and checks everything before any file is read: the shaft and gear on
-/// the rig, the channels (each once; with several, each must be able to name its own folder
-/// below the output folder), the block length, a training set, and a training file for the
-/// condition of every test file.
-pub fn plan_manifest(rig: &Rig, manifest: &Path, o: &ManifestEvalOptions) -> Result<ManifestPlan> {
-    let shaft = o
-        .shaft
-        .clone()
-        .unwrap_or_else(|| rig.default_shaft_name().to_string());
+/// The evaluated shaft (`shaft`, else the rig's default) and the tooth counts of its gears.
+pub fn shaft_and_teeth(rig: &Rig, shaft: Option<&str>) -> Result<(String, Vec<u32>)> {
+    let shaft = shaft.map_or_else(|| rig.default_shaft_name().to_string(), str::to_string);
     let teeth = rig
         .shafts
         .get(&shaft)
         .map(|s| s.gear_teeth.clone())
         .ok_or_else(|| input_error("shaft", format!("rig {} has no shaft {shaft:?}", rig.name)))?;
+    Ok((shaft, teeth))
+}
+
+/// Reads the manifest and checks everything before any file is read: the shaft and gear on
+/// the rig, the channels (each once; with several, each must be able to name its own folder
+/// below the output folder), the block length, a training set, and a training file for the
+/// condition of every test file.
+pub fn plan_manifest(rig: &Rig, manifest: &Path, o: &ManifestEvalOptions) -> Result<ManifestPlan> {
+    let (shaft, teeth) = shaft_and_teeth(rig, o.shaft.as_deref())?;
     let gear = match o.gear {
         None => teeth.first().copied().unwrap_or(0),
         Some(z) if teeth.contains(&z) => z,

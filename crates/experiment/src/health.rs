@@ -1677,14 +1677,18 @@ pub fn check_test_labels(inputs: &[Input], train: &[usize]) -> Result<()> {
                 orphans.len(),
                 first.path.display(),
                 first.label,
-                known
-                    .iter()
-                    .map(|l| format!("`{l}`"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                quoted_labels(known.iter().map(|l| l.as_ref()))
             ),
         }),
     }
+}
+
+/// Condition labels as "`High`, `Low`".
+fn quoted_labels<'a>(labels: impl Iterator<Item = &'a str>) -> String {
+    labels
+        .map(|l| format!("`{l}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Refuses files to score whose condition label the model has no reference for, before any
@@ -1709,11 +1713,7 @@ pub fn check_model_labels(inputs: &[Input], set: &health_indicator::ModelSet) ->
                 orphans.len(),
                 first.path.display(),
                 first.label,
-                known
-                    .iter()
-                    .map(|l| format!("`{l}`"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                quoted_labels(known.iter().map(|l| l.as_ref()))
             ),
         }),
     }

@@ -419,16 +419,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
 
 /// The evaluated shaft (`--shaft`, else the rig's default) and the tooth counts of its gears.
 fn shaft_and_teeth(args: &Args, rig: &order_tracking::Rig) -> anyhow::Result<(String, Vec<u32>)> {
-    let shaft = args
-        .shaft
-        .clone()
-        .unwrap_or_else(|| rig.default_shaft_name().to_string());
-    let teeth = rig
-        .shafts
-        .get(&shaft)
-        .map(|s| s.gear_teeth.clone())
-        .ok_or_else(|| anyhow!("rig {} has no shaft {shaft:?}", rig.name))?;
-    Ok((shaft, teeth))
+    gear_experiment::file_eval::shaft_and_teeth(rig, args.shaft.as_deref()).map_err(with_options)
 }
 
 /// The file-level, condition-aware evaluation from a manifest (`gear_experiment::file_eval`):
