@@ -129,3 +129,45 @@ fn bad_dynamics_and_simulation_values_are_errors_naming_the_keys() {
     let msg = v["error"].as_str().unwrap();
     assert!(msg.contains("simulation.relative_tolerance"), "{msg}");
 }
+
+/// A record shorter than one revolution of the gear shaft simulates, but nothing can be
+/// order-tracked on the gear from it: a warning names `simulation.duration_s` and the
+/// shortest duration that holds one revolution (gear speed = input × z_p / z_g, from the
+/// default rig's teeth). A record of several revolutions has no such warning.
+#[test]
+fn a_record_shorter_than_one_gear_revolution_warns() {
+    let out = tmp("short");
+    let run = |speed: &str, seconds: &str| {
+        gearlab(&[
+            "simulate",
+            "--speed-rps",
+            speed,
+            "--seconds",
+            seconds,
+            "--out",
+            out.to_str().unwrap(),
+            "--stem",
+            &format!("r{speed}"),
+            "--json",
+        ])
+    };
+    let (ok, v) = run("0.5", "0.5");
+    assert!(ok, "{v}");
+    let w: Vec<&str> = v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(Value::as_str)
+        .collect();
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].starts_with(
+            "simulation.duration_s: 0.5 s at 0.5 rps holds 0.129 revolutions of the gear shaft"
+        ),
+        "{}",
+        w[0]
+    );
+    let (ok, v) = run("45", "0.1");
+    assert!(ok, "{v}");
+    assert!(v["warnings"].as_array().unwrap().is_empty(), "{v}");
+}

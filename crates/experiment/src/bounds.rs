@@ -79,6 +79,27 @@ fn within(x: f64, limit: f64) -> bool {
         .is_some_and(|o| o != std::cmp::Ordering::Greater)
 }
 
+/// Questionable but legal records, one line each: a recorded span shorter than one
+/// revolution of the gear shaft (`teeth`: pinion, gear; the tachometer on the pinion shaft)
+/// simulates, but nothing synchronous with the gear can be averaged from it (`analyze`
+/// refuses it then).
+pub fn record_warnings(sim: &SimulationParams, teeth: (u32, u32)) -> Vec<String> {
+    let (zp, zg) = (f64::from(teeth.0), f64::from(teeth.1.max(1)));
+    let gear_revs = sim.speed_rps * sim.duration_s * zp / zg;
+    let mut out = Vec::new();
+    if gear_revs.is_finite() && gear_revs < 1.0 {
+        out.push(format!(
+            "simulation.duration_s: {} s at {} rps holds {gear_revs:.3} revolutions of the gear \
+             shaft ({zp}/{zg} of the input speed): a synchronous average of the gear needs at \
+             least one, the record cannot be order-tracked on it; give duration_s ≥ {:.4} s",
+            sim.duration_s,
+            sim.speed_rps,
+            zg / (zp * sim.speed_rps)
+        ));
+    }
+    out
+}
+
 /// Every bound the record of `sim` breaks, for a pair of `teeth = (pinion, gear)`. The
 /// values of `sim` are assumed to have passed `SimulationParams::validate` (positive and
 /// finite); non-finite products are reported as breaking their bound.

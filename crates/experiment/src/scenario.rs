@@ -160,6 +160,12 @@ impl Scenario {
         Ok(sim)
     }
 
+    /// Questionable but legal choices of a checked `[simulation]` ([`crate::bounds::record_warnings`]).
+    pub fn simulation_warnings(&self, sim: &SimulationParams) -> Vec<String> {
+        let teeth = (self.pair.pinion().teeth, self.pair.gear().teeth);
+        crate::bounds::record_warnings(sim, teeth)
+    }
+
     /// Simulates one record of `state` with the simulation parameters `sim` (from
     /// [`Scenario::simulation`]); `config_hash` is written into the record's metadata.
     pub fn simulate(

@@ -54,6 +54,8 @@ pub struct Simulated {
     pub config_hash: String,
     /// Wall time of the solver, s.
     pub wall_s: f64,
+    /// Questionable but legal choices (a record shorter than one gear revolution).
+    pub warnings: Vec<String>,
 }
 
 /// Simulates one record, as `gearlab simulate` does.
@@ -82,6 +84,7 @@ pub fn simulate(chain: &Chain, req: &SimRequest) -> Result<Simulated> {
         origin: sc.origin().to_string(),
         config_hash,
         wall_s: started.elapsed().as_secs_f64(),
+        warnings: sc.simulation_warnings(&cfg.simulation),
     })
 }
 

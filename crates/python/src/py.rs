@@ -435,6 +435,7 @@ fn simulate<'py>(
             chain::simulate(&c, &req)
         })
         .map_err(err)?;
+    warn_all(py, &sim.warnings)?;
     let rec = sim.record;
     let rig = gear_experiment::bridge::rig_of(&rec);
     let out = PyDict::new(py);

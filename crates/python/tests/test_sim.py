@@ -47,3 +47,9 @@ def test_read_a_simulated_record():
     np.testing.assert_array_equal(rec["channels"]["vertical"], np.load(d / "record.vertical.npy"))
     np.testing.assert_array_equal(rec["meta"]["pulse_times_s"], np.load(d / "record.pulses.npy"))
     assert rec["fs_hz"] == 50_000.0
+
+
+def test_a_record_shorter_than_one_gear_revolution_warns():
+    # 0.5 s at 0.5 rps: 0.129 revolutions of the gear shaft (input × 18/35)
+    with pytest.warns(UserWarning, match="0.129 revolutions of the gear shaft"):
+        gearlab.simulate(speed_rps=0.5, seconds=0.5)

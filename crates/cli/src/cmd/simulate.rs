@@ -184,7 +184,7 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
         wall,
         rtf
     );
-    Ok(Report::new(report, text))
+    Ok(Report::new(report, text).with_warnings(sc.simulation_warnings(&cfg.simulation)))
 }
 
 /// Writes the record as `<dir>/<stem>.json` plus `.npy` channels (format of
