@@ -15,10 +15,13 @@
 //!   sharded, locked, checksummed), and the streamed evaluation;
 //! - the **bounds** of one simulated record ([`bounds`]: samples, integrator steps, gearmesh
 //!   and tachometer against the Nyquist frequency), checked before any work starts;
-//! - **health models on measured files** ([`health`]): the analysis, fit and score of
-//!   `gearlab fit`/`score`/`evaluate` and of the Python `HealthModel`, one implementation;
-//! - the one module every write goes through ([`write`](mod@write)): confined below the output folder,
-//!   exclusive temporary file then rename, cleaned up on error.
+//! - **health models on measured files** ([`health`]): the analysis, fit, score and
+//!   per-recording diagnosis of `gearlab fit`/`score` and of the Python `HealthModel`, one
+//!   implementation;
+//! - the **file-level evaluation of a labelled manifest** ([`file_eval`]): `gearlab evaluate
+//!   --manifest` and the Python `evaluate_manifest`, checked before any file is read;
+//! - the one module every write goes through ([`write`](mod@write)): confined below the
+//!   output folder, exclusive temporary file then rename, cleaned up on error.
 //!
 //! Errors are typed ([`Error`]); nothing here prints.
 //!
