@@ -800,6 +800,21 @@ fn evaluate_keeps_every_channel_folder_below_out() {
         1,
         "{v}"
     );
+    // The fit's own warnings reach the evaluation: the output shaft turns 12 × 3/5 = 7.2 times
+    // in the training clip, 3 blocks of 2 revolutions, below the 5 a stable σ scale needs.
+    let warnings: Vec<&str> = v["summary"]["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(serde_json::Value::as_str)
+        .collect();
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.starts_with("shaft output: reference `High`")
+                && w.contains("3 training block(s)")),
+        "{warnings:?}"
+    );
     assert!(
         v["summary"]["alarm_thresholds"][0].is_null(),
         "an infinite threshold is null in JSON"

@@ -17,9 +17,9 @@ use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::health::{
-    CalibrationMethod, Input, Scored, ShaftBlocks, analyse_file, channel_of,
+    CalibrationMethod, Input, Scored, ShaftBlocks, analyse_file, calibration_warnings, channel_of,
     check_held_out_healthy, check_test_labels, file_name, fit_analysed, localisation_json,
-    manifest_inputs, recording_json, score_file, score_report,
+    manifest_inputs, recording_json, score_file, score_report, small_training_warnings,
 };
 
 /// What to evaluate (the options of `gearlab evaluate --manifest`).
@@ -242,7 +242,8 @@ pub struct ChannelEvaluation {
     pub summary: Value,
     /// `files.csv` of the channel.
     pub files_csv: String,
-    /// Warnings of the scoring (speeds, training files, how files were read).
+    /// Warnings of the fit (a calibration fallback, too few training blocks) and of the
+    /// scoring (speeds, training files, how files were read).
     pub warnings: Vec<String>,
 }
 
@@ -373,12 +374,16 @@ pub fn evaluate_channel(
         j["expect_ok"] = json!(ok);
         files_json.push(j);
     }
-    let warnings: Vec<String> = score_json["warnings"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .filter_map(|w| w.as_str().map(String::from))
-        .collect();
+    // the fit's warnings (a calibration fallback, too few blocks), then the scoring's
+    let mut warnings = calibration_warnings(&set, o.calibration);
+    warnings.extend(small_training_warnings(&set));
+    warnings.extend(
+        score_json["warnings"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(|w| w.as_str().map(String::from)),
+    );
     let summary = json!({
         "rig": rig.name, "shaft": shaft, "teeth": gear, "hi": o.hi, "channel": channel,
         "manifest": manifest.display().to_string(), "revs_per_block": o.revs_per_block,
@@ -388,7 +393,7 @@ pub fn evaluate_channel(
         "held_out_healthy_files": held_out,
         "states": ev.states, "cells": ev.cells, "gear_evidence_auc": ev.gear_evidence_auc,
         "files": files_json, "indicators": score_json["indicators"],
-        "warnings": score_json["warnings"],
+        "warnings": warnings,
     });
     Ok(ChannelEvaluation {
         channel: channel.to_string(),
