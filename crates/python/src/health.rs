@@ -15,8 +15,8 @@ use order_tracking::Rig;
 
 pub use gear_experiment::health::{
     FitOptions, Input, Provenance, ScoreRow, calibration, check_model, fit_inputs, gear_name,
-    localisation_json, manifest_inputs, plain_inputs, recording_json, recording_verdicts,
-    score_channels, score_inputs, score_paths, score_rows, shown_features,
+    manifest_inputs, plain_inputs, recording_json, recording_verdicts, score_channels,
+    score_inputs, score_paths, score_report, score_rows, shown_features,
 };
 
 use crate::error::{Context, Result};

@@ -247,19 +247,25 @@ fn diagnose_files(
                 &inputs,
                 |_, _| {},
             )?;
+            // each channel's report as `gearlab score --json` builds it (its warnings, and with
+            // one model its `localisation`)
             let several = per.len() > 1;
-            let mut warnings = Vec::new();
+            let mut warnings: Vec<String> = per
+                .iter()
+                .flat_map(|c| c.rig_warnings.iter().cloned())
+                .collect();
+            let mut reports = Vec::with_capacity(per.len());
             for c in &per {
-                warnings.extend(c.rig_warnings.iter().cloned());
-                for s in &c.scored {
-                    warnings.extend(s.warnings().into_iter().map(|w| {
-                        if several {
-                            format!("{}: {w}", c.channel)
-                        } else {
-                            w
-                        }
-                    }));
+                let (report, _) = health::score_report(&c.scored, &c.provenance, false);
+                for w in report["warnings"].as_array().into_iter().flatten() {
+                    let w = w.as_str().unwrap_or_default();
+                    warnings.push(if several {
+                        format!("{}: {w}", c.channel)
+                    } else {
+                        w.to_string()
+                    });
                 }
+                reports.push(report);
             }
             let values = if several {
                 health::recording_verdicts(&per, &inputs)?
@@ -268,16 +274,10 @@ fn diagnose_files(
                     .map(|(r, i)| health::recording_json(r, &i.label))
                     .collect()
             } else {
-                per[0]
-                    .scored
-                    .iter()
-                    .map(|s| {
-                        let mut j =
-                            health::localisation_json(&s.diagnosis.localisation, &s.input.label);
-                        j["file"] = Value::from(s.input.path.display().to_string());
-                        j
-                    })
-                    .collect()
+                reports[0]["localisation"]
+                    .as_array()
+                    .cloned()
+                    .unwrap_or_default()
             };
             Ok((values, warnings))
         })
