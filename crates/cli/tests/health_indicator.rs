@@ -898,3 +898,48 @@ fn score_refuses_a_rig_of_another_gearbox() {
         "{msg}"
     );
 }
+
+/// A second `evaluate` into the same `--out` overwrites its own files; one of another kind
+/// (here one channel after two) would leave the first run's `recordings.csv` and channel
+/// folders beside its own results, a folder mixing two runs. It is refused before any work,
+/// naming them.
+#[test]
+fn evaluate_refuses_an_out_holding_another_kind_of_evaluation() {
+    let dir = tmp("second-run");
+    let clips = root().join("fixtures/phm09");
+    let manifest = write(
+        &dir,
+        "m.csv",
+        &format!(
+            "path,condition,state,split\n\
+             {0}/helical1_30hz_High_1_clip.zip,High,healthy,train\n\
+             {0}/helical1_50hz_High_1_clip.zip,High,healthy,test\n\
+             {0}/helical2_30hz_High_1_clip.zip,High,chipped,test\n",
+            clips.display()
+        ),
+    );
+    let rig = root().join("configs/phm09-helical.toml");
+    let out = dir.join("out");
+    let both = ["input_side", "output_side"];
+    let (ok, v) = evaluate_manifest(&rig, &manifest, &out, &both);
+    assert!(ok, "{v}");
+    let (ok, v) = evaluate_manifest(&rig, &manifest, &out, &both);
+    assert!(
+        ok,
+        "the same evaluation again overwrites its own files: {v}"
+    );
+    let (ok, v) = evaluate_manifest(&rig, &manifest, &out, &["input_side"]);
+    assert!(!ok, "{v}");
+    let msg = v["error"].as_str().unwrap();
+    assert!(
+        msg.contains("recordings.csv")
+            && msg.contains("output_side")
+            && msg.contains("another kind"),
+        "{msg}"
+    );
+    // nothing of the refused run was written: the two-channel evaluation.json stands
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("evaluation.json")).unwrap())
+            .unwrap();
+    assert!(s["recording"].is_object(), "{s}");
+}

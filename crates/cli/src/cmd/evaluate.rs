@@ -203,6 +203,16 @@ pub fn run(args: Args, ctx: &Ctx) -> anyhow::Result<Report> {
             args.test_fraction
         );
     }
+    // the arguments hold; the output folder must not mix this run with another kind
+    crate::plot::check_format(&args.format)?;
+    let mut written: Vec<PathBuf> = ["evaluation.csv", "evaluation.json"]
+        .iter()
+        .map(|n| args.out.join(n))
+        .collect();
+    for ext in crate::plot::formats(&args.format)? {
+        written.push(args.out.join(format!("hi-per-state.{ext}")));
+    }
+    refuse_stale_outputs(&args.out, &written)?;
     let say = |m: String| {
         if !ctx.json {
             eprintln!("{m}");
@@ -446,6 +456,27 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
         seed: args.seed,
     };
     let plan = plan_manifest(&rig, manifest, &o).map_err(with_options)?;
+    // what this run writes: per channel (below --out/CHANNEL/ with several), and per recording
+    let several = plan.channels.len() > 1;
+    let dirs: Vec<PathBuf> = if several {
+        plan.channels.iter().map(|c| args.out.join(c)).collect()
+    } else {
+        vec![args.out.clone()]
+    };
+    let exts = crate::plot::formats(&args.format)?;
+    let mut written = Vec::new();
+    for d in &dirs {
+        written.extend([d.join("files.csv"), d.join("evaluation.json")]);
+        written.extend(exts.iter().map(|e| d.join(format!("diagnosis.{e}"))));
+    }
+    if several {
+        written.extend([
+            args.out.join("recordings.csv"),
+            args.out.join("evaluation.json"),
+        ]);
+        written.extend(exts.iter().map(|e| args.out.join(format!("diagnosis.{e}"))));
+    }
+    refuse_stale_outputs(&args.out, &written)?;
     let out = OutDir::create(&args.out)?;
     let mut runs = Vec::new();
     let mut text = String::new();
@@ -550,6 +581,45 @@ fn run_manifest(args: &Args, manifest: &Path, ctx: &Ctx) -> anyhow::Result<Repor
         }),
         text,
     ))
+}
+
+/// Every file name an `evaluate` writes, in any mode, channel layout or `--format`.
+const OUTPUT_NAMES: [&str; 8] = [
+    "evaluation.csv",
+    "evaluation.json",
+    "files.csv",
+    "recordings.csv",
+    "hi-per-state.png",
+    "hi-per-state.svg",
+    "diagnosis.png",
+    "diagnosis.svg",
+];
+
+/// Refuses, before any work, an `--out` that holds outputs of an earlier evaluation of
+/// another kind (without a manifest, other channels or another `--format`) in it or its
+/// sub-folders which this run, writing `written`, would leave beside its own results: the
+/// folder would mix two runs. A rerun of the same evaluation overwrites its own files.
+fn refuse_stale_outputs(out: &Path, written: &[PathBuf]) -> anyhow::Result<()> {
+    let mut dirs = vec![out.to_path_buf()];
+    if let Ok(entries) = std::fs::read_dir(out) {
+        dirs.extend(entries.flatten().map(|e| e.path()).filter(|p| p.is_dir()));
+    }
+    let stale: Vec<String> = dirs
+        .iter()
+        .flat_map(|d| OUTPUT_NAMES.iter().map(move |n| d.join(n)))
+        .filter(|p| p.is_file() && !written.contains(p))
+        .map(|p| p.display().to_string())
+        .collect();
+    if stale.is_empty() {
+        return Ok(());
+    }
+    bail!(
+        "--out {}: holds {} from an earlier evaluation of another kind (without a manifest, \
+         other channels or another --format) that this run would leave beside its own \
+         results: give an empty --out, or remove them",
+        out.display(),
+        stale.join(", ")
+    )
 }
 
 /// The library's keys as the command's options (`channel` → `--channel`, …).
